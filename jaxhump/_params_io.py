@@ -1,0 +1,83 @@
+"""Vehicle and road parameters from TOML files and command-line overrides."""
+
+from __future__ import annotations
+
+import dataclasses
+import tomllib
+from pathlib import Path
+
+from ._road import HumpRoad
+from ._vehicle import Vehicle
+
+__all__ = ["load_params", "add_param_arguments", "params_from_args"]
+
+_VEHICLE_FIELDS = [f.name for f in dataclasses.fields(Vehicle)]
+_ROAD_FIELDS = ["h", "s1", "s2", "A", "sigma", "t_on", "n_humps", "corner_width", "rear_wheel"]
+
+
+def load_params(path) -> dict:
+    """Read a TOML file with optional `[vehicle]` and `[road]` tables.
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        ValueError: unknown keys or bad TOML, naming the key.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"parameter file {str(path)!r} does not exist")
+    try:
+        data = tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"parameter file {str(path)!r} is not valid TOML: {err}") from None
+    return data
+
+
+def _check_keys(table: dict, allowed, where: str):
+    unknown = sorted(set(table) - set(allowed))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in {where}; accepted: {sorted(allowed)}")
+
+
+def add_param_arguments(parser) -> None:
+    """Add `--params FILE`, `--vehicle KEY=VALUE ...` and `--road KEY=VALUE ...`."""
+    parser.add_argument("--params", metavar="FILE", help="TOML file with [vehicle] and [road] tables")
+    parser.add_argument(
+        "--vehicle", nargs="+", default=[], metavar="KEY=VALUE",
+        help="vehicle parameters, names as in the paper (m_b=1180 k_f2=36952 ...)",
+    )
+    parser.add_argument(
+        "--road", nargs="+", default=[], metavar="KEY=VALUE",
+        help="road parameters (h=0.02 s1=0.5 s2=0.5 A=0.0015 sigma=10 t_on=0 n_humps=20 ...)",
+    )
+
+
+def _parse_pairs(pairs, where: str) -> dict:
+    out = {}
+    for pair in pairs:
+        if "=" not in pair:
+            raise ValueError(f"{where} expects KEY=VALUE, got {pair!r}")
+        key, value = pair.split("=", 1)
+        try:
+            out[key] = float(value)
+        except ValueError:
+            out[key] = value
+    return out
+
+
+def params_from_args(args, road_defaults: dict | None = None) -> tuple[Vehicle, HumpRoad]:
+    """Build the vehicle and road from a TOML file and KEY=VALUE overrides (these win)."""
+    vehicle_kw, road_kw = {}, dict(road_defaults or {})
+    if getattr(args, "params", None):
+        data = load_params(args.params)
+        _check_keys(data, ["vehicle", "road"], f"{args.params} (top-level tables)")
+        vehicle_kw.update(data.get("vehicle", {}))
+        road_kw.update(data.get("road", {}))
+    vehicle_kw.update(_parse_pairs(args.vehicle, "--vehicle"))
+    road_kw.update(_parse_pairs(args.road, "--road"))
+    _check_keys(vehicle_kw, _VEHICLE_FIELDS, "vehicle parameters")
+    _check_keys(road_kw, _ROAD_FIELDS, "road parameters")
+    if "n_humps" in road_kw and road_kw["n_humps"] is not None:
+        n = float(road_kw["n_humps"])
+        if n != int(n):
+            raise ValueError(f"road n_humps = {n:g} must be a whole number")
+    return Vehicle(**vehicle_kw), HumpRoad(**road_kw)

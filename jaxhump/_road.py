@@ -1,0 +1,240 @@
+"""The consecutive speed-control hump excitation (seed eqs. 1-5, any duty ratio).
+
+The road is described in space: a wheel at road position `p` (metres from the start
+of the hump zone) sees the height `z(p) = trap(p) + A sin(2 pi sigma p / s)` inside the
+zone and a flat road (`z = 0`) outside it. With `p = v (t - t_on)` this is exactly the
+seed's time signal, eqs. 1-4, with `T = s / v`, `T1 = delta T`, `ta = T1 / 4` and
+`tb = T1 - T1 / 4`: each hump rises over `s1 / 4`, stays at `h` over `s1 / 2` and falls over
+`s1 / 4`, followed by a gap `s2`.
+
+The zone is `n_humps` periods long (each period a hump and its gap), or endless.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._validation import check_real, is_traced
+
+__all__ = ["HumpRoad"]
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+def _n_humps(x):
+    return None if x is None else jnp.asarray(x, dtype=float)
+
+
+def _ramp(x, w: float):
+    """max(x, 0), or with w > 0 its convolution with a C1 bump of width w.
+
+    The smoothed ramp is 0 for x <= -w/2, x for x >= w/2 and the quartic
+    `w (tau**3 - tau**4 / 2)`, `tau = x / w + 1/2`, between: C2 in x, so the road
+    height is C2 and its slope C1. Returns (ramp, d ramp / dx).
+    """
+    if w == 0.0:
+        return jnp.maximum(x, 0.0), jnp.where(x > 0.0, 1.0, 0.0)
+    tau = jnp.clip(x / w + 0.5, 0.0, 1.0)
+    inner = w * (tau**3 - 0.5 * tau**4)
+    value = jnp.where(x >= 0.5 * w, x, inner)
+    slope = 3.0 * tau**2 - 2.0 * tau**3
+    return value, slope
+
+
+def _step(x, w: float):
+    """Heaviside step (1 for x >= 0), or its C1 smoothstep over width w. Returns (H, dH/dx)."""
+    if w == 0.0:
+        return jnp.where(x >= 0.0, 1.0, 0.0), jnp.zeros_like(x)
+    tau = jnp.clip(x / w + 0.5, 0.0, 1.0)
+    return 3.0 * tau**2 - 2.0 * tau**3, (6.0 * tau - 6.0 * tau**2) / w
+
+
+class HumpRoad(eqx.Module):
+    """A series of trapezoidal speed-control humps with a roughness sine (seed eqs. 1-5).
+
+    Attributes:
+        h: hump height, m.
+        s1: hump width (length along the road), m.
+        s2: gap between two humps, m.
+        A: amplitude of the roughness sine, m.
+        sigma: ratio of the sine's frequency to the hump frequency, `f2 = sigma f1`
+            (integer values keep the forcing periodic with the hump period).
+        t_on: time at which the front wheel enters the zone, s.
+        n_humps: number of humps in the zone; None for an endless zone.
+        corner_width: width over which the trapezoid's corners (and the start and end of
+            the zone) are rounded, m. 0 (default) is the seed's exact trapezoid; a small
+            positive width makes the excitation C2 in time and smooth in `s1`, `s2`, which
+            gradients with respect to the layout need.
+        rear_wheel: "lag" (default, physical): the rear wheel meets each hump
+            `(l_f + l_r) / v` after the front one. "seed": the seed's eq. 5 as printed,
+            `x_rd(t) = x_fd(t + dt)`, in which the rear wheel leads.
+
+    Example:
+        >>> import jaxhump
+        >>> road = jaxhump.HumpRoad.from_width_duty(1.0, 0.45, h=0.02)
+        >>> round(float(road.s1), 3), round(float(road.s2), 3)
+        (0.45, 0.55)
+    """
+
+    h: Float[Array, ""] = eqx.field(default=0.02, converter=_f)
+    s1: Float[Array, ""] = eqx.field(default=0.5, converter=_f)
+    s2: Float[Array, ""] = eqx.field(default=0.5, converter=_f)
+    A: Float[Array, ""] = eqx.field(default=0.0015, converter=_f)
+    sigma: Float[Array, ""] = eqx.field(default=10.0, converter=_f)
+    t_on: Float[Array, ""] = eqx.field(default=0.0, converter=_f)
+    n_humps: Float[Array, ""] | None = eqx.field(default=None, converter=_n_humps)
+    corner_width: float = eqx.field(default=0.0, static=True)
+    rear_wheel: Literal["lag", "seed"] = eqx.field(default="lag", static=True)
+
+    def __check_init__(self):
+        check_real("HumpRoad.h", self.h, lo=0.0, unit="m")
+        check_real("HumpRoad.s1", self.s1, lo=0.0, lo_open=True, unit="m")
+        check_real("HumpRoad.s2", self.s2, lo=0.0, lo_open=True, unit="m")
+        check_real("HumpRoad.A", self.A, lo=0.0, unit="m")
+        check_real("HumpRoad.sigma", self.sigma, lo=0.0, lo_open=True)
+        check_real("HumpRoad.t_on", self.t_on, unit="s")
+        if self.n_humps is not None:
+            check_real("HumpRoad.n_humps", self.n_humps, lo=1.0)
+        check_real("HumpRoad.corner_width", self.corner_width, lo=0.0, unit="m")
+        if self.corner_width > 0.0 and not is_traced(self.s1, self.s2):
+            limit = jnp.minimum(self.s1 / 4.0, self.s2)
+            if not jnp.all(self.corner_width <= limit):
+                raise ValueError(
+                    f"HumpRoad.corner_width = {self.corner_width:g} m is outside the accepted "
+                    f"range [0, min(s1/4, s2)] = [0, {float(jnp.min(limit)):g}] m"
+                )
+        if self.rear_wheel not in ("lag", "seed"):
+            raise ValueError(
+                f"HumpRoad.rear_wheel = {self.rear_wheel!r} is not one of 'lag', 'seed'"
+            )
+
+    @classmethod
+    def from_width_duty(cls, width, duty, **kwargs) -> "HumpRoad":
+        """A road from the period width `s = s1 + s2` (m) and duty ratio `delta = s1 / s`.
+
+        Args:
+            width: hump period `s`, m, > 0.
+            duty: duty ratio `delta`, in (0, 1).
+            **kwargs: the other `HumpRoad` fields.
+        """
+        check_real("width", width, lo=0.0, lo_open=True, unit="m")
+        check_real("duty", duty, lo=0.0, hi=1.0, lo_open=True, hi_open=True)
+        width = jnp.asarray(width, dtype=float)
+        duty = jnp.asarray(duty, dtype=float)
+        return cls(s1=duty * width, s2=(1.0 - duty) * width, **kwargs)
+
+    @property
+    def width(self) -> Float[Array, "..."]:
+        """Hump period length `s = s1 + s2`, m."""
+        return self.s1 + self.s2
+
+    @property
+    def duty(self) -> Float[Array, "..."]:
+        """Duty ratio `delta = s1 / s` (dimensionless)."""
+        return self.s1 / self.width
+
+    def hump_period(self, speed):
+        """Time between two humps `T = s / v`, s. `speed` in m/s."""
+        return self.width / speed
+
+    def zone_length(self):
+        """Length of the hump zone `n_humps * s`, m (inf when endless)."""
+        if self.n_humps is None:
+            return jnp.inf
+        return self.n_humps * self.width
+
+    def height(self, p):
+        """Road height and slope at road position `p` (m from the zone's start).
+
+        Args:
+            p: position, m, any shape.
+
+        Returns:
+            `(z, dz/dp)`: height in m and slope (dimensionless), shapes of `p`.
+        """
+        w = self.corner_width
+        s = self.width
+        # Periods are cut in the middle of the gaps, so that every corner of a hump,
+        # and its rounding, lies inside one window.
+        k = jnp.floor((p + 0.5 * self.s2) / s)
+        u = p - k * s
+        a = 0.25 * self.s1
+        r0, d0 = _ramp(u, w)
+        r1, d1 = _ramp(u - a, w)
+        r2, d2 = _ramp(u - (self.s1 - a), w)
+        r3, d3 = _ramp(u - self.s1, w)
+        in_zone = k >= 0.0
+        if self.n_humps is not None:
+            in_zone = in_zone & (k < self.n_humps)
+        trap = jnp.where(in_zone, self.h / a * (r0 - r1 - r2 + r3), 0.0)
+        dtrap = jnp.where(in_zone, self.h / a * (d0 - d1 - d2 + d3), 0.0)
+
+        phase = 2.0 * jnp.pi * self.sigma / s
+        env, denv = _step(p, w)
+        if self.n_humps is not None:
+            e_end, de_end = _step(p - self.zone_length(), w)
+            env, denv = env * (1.0 - e_end), denv * (1.0 - e_end) - env * de_end
+        sine = self.A * jnp.sin(phase * p)
+        dsine = self.A * phase * jnp.cos(phase * p)
+        return trap + env * sine, dtrap + env * dsine + denv * sine
+
+    def wheel_positions(self, t, speed, wheelbase):
+        """Road positions of the front and rear wheels at time `t` (s), m.
+
+        Args:
+            t: time, s.
+            speed: forward speed, m/s.
+            wheelbase: `l_f + l_r`, m.
+        """
+        p_front = speed * (t - self.t_on)
+        shift = wheelbase if self.rear_wheel == "lag" else -wheelbase
+        return p_front, p_front - shift
+
+    def wheel_inputs(self, t, speed, wheelbase):
+        """Road displacement under each wheel and its exact time derivative.
+
+        Args:
+            t: time, s.
+            speed: forward speed, m/s.
+            wheelbase: `l_f + l_r`, m.
+
+        Returns:
+            `(x_fd, xdot_fd, x_rd, xdot_rd)` in m and m/s (eq. 5).
+        """
+        p_f, p_r = self.wheel_positions(t, speed, wheelbase)
+        z_f, dz_f = self.height(p_f)
+        z_r, dz_r = self.height(p_r)
+        return z_f, speed * dz_f, z_r, speed * dz_r
+
+    def kink_times(self, speed, wheelbase, t0, t1, max_humps: int):
+        """Times in [t0, t1] where the exact excitation's slope jumps, for step control.
+
+        These are the four corners of each hump under each wheel and the zone's edges.
+        At most `max_humps` humps per wheel are listed (a static bound for the array's
+        size); unused entries are `+inf`. Missing corners only cost extra rejected
+        steps, never accuracy.
+
+        Returns:
+            Sorted times, s, shape `(2 * (4 * max_humps + 2),)`.
+        """
+        s = self.width
+        a = 0.25 * self.s1
+        k0 = jnp.maximum(jnp.floor((speed * (t0 - self.t_on) - wheelbase) / s) - 1.0, 0.0)
+        k = k0 + jnp.arange(max_humps, dtype=float)
+        n = jnp.inf if self.n_humps is None else self.n_humps
+        corners = jnp.stack([k * s, k * s + a, k * s + self.s1 - a, k * s + self.s1], -1)
+        corners = jnp.where((k < n)[:, None], corners, jnp.inf).reshape(-1)
+        edges = jnp.stack([jnp.zeros(()), jnp.asarray(self.zone_length(), dtype=float)])
+        positions = jnp.concatenate([corners, edges])
+        shift = wheelbase if self.rear_wheel == "lag" else -wheelbase
+        times = jnp.concatenate(
+            [self.t_on + positions / speed, self.t_on + (positions + shift) / speed]
+        )
+        times = jnp.where((times >= t0) & (times <= t1), times, jnp.inf)
+        return jnp.sort(times)

@@ -1,0 +1,132 @@
+"""The equations of motion of the half-vehicle (seed eqs. 6-10): the one vector field.
+
+State, everywhere in jaxhump: `y = [x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`
+(m, m/s, rad, rad/s, m, m/s, m, m/s), measured from the static equilibrium, so `y = 0` is
+at rest on a flat road.
+
+The same function serves the exact model (`sgn` in the springs, dampers switching at
+zero relative velocity) and a smoothed one: with `smoothing = eps > 0`, `sgn(D)|D|**n`
+becomes `D (D**2 + eps**2)**((n-1)/2)` (eps in m) and the damper switch a `tanh` over
+`eps` (in m/s). As `eps -> 0` the smoothed model converges to the exact one.
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._road import HumpRoad
+from ._vehicle import Vehicle
+
+__all__ = ["ModelArgs", "Forces", "forces", "vector_field", "STATE_NAMES"]
+
+STATE_NAMES = ("x_b", "xdot_b", "theta", "thetadot", "x_f", "xdot_f", "x_r", "xdot_r")
+
+
+class ModelArgs(eqx.Module):
+    """The `args` of the vector field: vehicle, road, speed and smoothing.
+
+    Attributes:
+        vehicle: the half-vehicle.
+        road: the hump road.
+        speed: forward speed, m/s (SI inside; the public API takes km/h).
+        smoothing: smoothing width eps of the spring sign and damper switch (static);
+            0 is the exact model.
+    """
+
+    vehicle: Vehicle
+    road: HumpRoad
+    speed: Float[Array, ""]
+    smoothing: float = eqx.field(default=0.0, static=True)
+
+
+class Forces(eqx.Module):
+    """Everything the vector field computes on the way, for diagnostics and energy checks.
+
+    Deformations `D_*` (m) and their rates (m/s), spring forces `F_s*` and damper forces
+    `F_c*` (N), road inputs under the wheels (m, m/s). Keys `f1, r1, f2, r2`.
+    """
+
+    D: dict
+    Ddot: dict
+    F_s: dict
+    F_c: dict
+    road: tuple
+
+
+def _spring(k, n, D, eps: float):
+    # k sgn(D) |D|**n, with a gradient-safe power at D = 0.
+    if eps == 0.0:
+        absD = jnp.abs(D)
+        safe = jnp.where(absD > 0.0, absD, 1.0)
+        return jnp.where(absD > 0.0, k * jnp.sign(D) * safe**n, 0.0)
+    return k * D * (D * D + eps * eps) ** (0.5 * (n - 1.0))
+
+
+def _damper(c_u, c_d, Ddot, eps: float):
+    if eps == 0.0:
+        c = jnp.where(Ddot >= 0.0, c_u, c_d)
+    else:
+        c = c_d + (c_u - c_d) * 0.5 * (1.0 + jnp.tanh(Ddot / eps))
+    return c * Ddot
+
+
+def forces(t, y: Float[Array, "8"], args: ModelArgs) -> Forces:
+    """Spring and damper deformations and forces at time `t` (s) and state `y` (8,)."""
+    veh, road, v, eps = args.vehicle, args.road, args.speed, args.smoothing
+    x_b, xd_b, th, thd, x_f, xd_f, x_r, xd_r = (y[..., i] for i in range(8))
+    ds = veh.static_deflections()
+    x_fd, xd_fd, x_rd, xd_rd = road.wheel_inputs(t, v, veh.wheelbase)
+    sin_th, cos_th = jnp.sin(th), jnp.cos(th)
+    D = {
+        "f1": x_f - ds.f1 - x_fd,
+        "f2": x_b - ds.f2 - x_f - veh.l_f * sin_th,
+        "r1": x_r - ds.r1 - x_rd,
+        "r2": x_b - ds.r2 - x_r + veh.l_r * sin_th,
+    }
+    Ddot = {
+        "f1": xd_f - xd_fd,
+        "f2": xd_b - xd_f - veh.l_f * cos_th * thd,
+        "r1": xd_r - xd_rd,
+        "r2": xd_b - xd_r + veh.l_r * cos_th * thd,
+    }
+    F_s = {
+        "f1": _spring(veh.k_f1, veh.n_f1, D["f1"], eps),
+        "f2": _spring(veh.k_f2, veh.n_f2, D["f2"], eps),
+        "r1": _spring(veh.k_r1, veh.n_r1, D["r1"], eps),
+        "r2": _spring(veh.k_r2, veh.n_r2, D["r2"], eps),
+    }
+    F_c = {
+        "f1": _damper(veh.c_f1u, veh.c_f1d, Ddot["f1"], eps),
+        "f2": _damper(veh.c_f2u, veh.c_f2d, Ddot["f2"], eps),
+        "r1": _damper(veh.c_r1u, veh.c_r1d, Ddot["r1"], eps),
+        "r2": _damper(veh.c_r2u, veh.c_r2d, Ddot["r2"], eps),
+    }
+    return Forces(D=D, Ddot=Ddot, F_s=F_s, F_c=F_c, road=(x_fd, xd_fd, x_rd, xd_rd))
+
+
+def vector_field(t, y: Float[Array, "8"], args: ModelArgs) -> Float[Array, "8"]:
+    """Right-hand side of the state equations (seed eq. 10), diffrax signature.
+
+    Args:
+        t: time, s.
+        y: state, shape (8,), order `STATE_NAMES`.
+        args: `ModelArgs`.
+
+    Returns:
+        dy/dt, shape (8,).
+    """
+    veh = args.vehicle
+    fr = forces(t, y, args)
+    front = fr.F_s["f2"] + fr.F_c["f2"]
+    rear = fr.F_s["r2"] + fr.F_c["r2"]
+    tire_f = fr.F_s["f1"] + fr.F_c["f1"]
+    tire_r = fr.F_s["r1"] + fr.F_c["r1"]
+    acc_b = -(front + rear) / veh.m_b - veh.g
+    acc_th = jnp.cos(y[..., 2]) / veh.J * (front * veh.l_f - rear * veh.l_r)
+    acc_f = (front - tire_f) / veh.m_f - veh.g
+    acc_r = (rear - tire_r) / veh.m_r - veh.g
+    return jnp.stack(
+        [y[..., 1], acc_b, y[..., 3], acc_th, y[..., 5], acc_f, y[..., 7], acc_r], axis=-1
+    )

@@ -1,0 +1,131 @@
+"""The seed's 4-DOF nonlinear half-vehicle: its parameters and static equilibrium.
+
+Subscripts follow the paper: `f`/`r` front/rear, `1` tire, `2` suspension, `u` tension
+(relative velocity >= 0), `d` compression. Defaults are the seed's Table 1 (damping
+coefficients in N*s/m; the table prints "N*m/s").
+"""
+
+from __future__ import annotations
+
+import equinox as eqx
+import jax.numpy as jnp
+from jaxtyping import Array, Float
+
+from ._validation import check_real
+
+__all__ = ["Vehicle", "StaticDeflections"]
+
+
+def _f(x):
+    return jnp.asarray(x, dtype=float)
+
+
+_POSITIVE = {
+    "m_b": "kg", "m_f": "kg", "m_r": "kg", "J": "kg*m^2", "l_f": "m", "l_r": "m",
+    "k_f1": "N/m^n", "k_r1": "N/m^n", "k_f2": "N/m^n", "k_r2": "N/m^n",
+    "n_f1": "", "n_r1": "", "n_f2": "", "n_r2": "",
+}
+_NONNEGATIVE = {
+    "g": "m/s^2",
+    "c_f1u": "N*s/m", "c_f1d": "N*s/m", "c_r1u": "N*s/m", "c_r1d": "N*s/m",
+    "c_f2u": "N*s/m", "c_f2d": "N*s/m", "c_r2u": "N*s/m", "c_r2d": "N*s/m",
+}
+
+
+class StaticDeflections(eqx.Module):
+    """Static spring deformations of eq. 12 (all positive, in metres)."""
+
+    f1: Float[Array, "..."]
+    r1: Float[Array, "..."]
+    f2: Float[Array, "..."]
+    r2: Float[Array, "..."]
+
+
+class Vehicle(eqx.Module):
+    """Parameters of the nonlinear half-vehicle (seed eqs. 6-13, Table 1).
+
+    Every field is a differentiable float (a JAX array after construction), so a
+    `Vehicle` can be vmapped or differentiated like any pytree. Change one field with
+    `dataclasses.replace(vehicle, m_b=1200.0)` or `equinox.tree_at`.
+
+    Springs: `F = k * sgn(D) * |D|**n` (k in N/m**n). Dampers: `F = c * dD/dt` with
+    `c = c_u` for `dD/dt >= 0` (tension) and `c = c_d` otherwise (compression).
+
+    Example:
+        >>> import jaxhump
+        >>> car = jaxhump.Vehicle(m_b=1200.0)
+        >>> float(car.wheelbase)
+        2.5
+    """
+
+    m_b: Float[Array, ""] = eqx.field(default=1180.0, converter=_f)  # body mass, kg
+    m_f: Float[Array, ""] = eqx.field(default=50.0, converter=_f)  # front unsprung mass, kg
+    m_r: Float[Array, ""] = eqx.field(default=45.0, converter=_f)  # rear unsprung mass, kg
+    J: Float[Array, ""] = eqx.field(default=633.615, converter=_f)  # body pitch inertia, kg m^2
+    g: Float[Array, ""] = eqx.field(default=9.81, converter=_f)  # gravity, m/s^2
+    l_f: Float[Array, ""] = eqx.field(default=1.123, converter=_f)  # CoM to front axle, m
+    l_r: Float[Array, ""] = eqx.field(default=1.377, converter=_f)  # CoM to rear axle, m
+    k_f1: Float[Array, ""] = eqx.field(default=14000.0, converter=_f)  # front tire stiffness
+    k_r1: Float[Array, ""] = eqx.field(default=14000.0, converter=_f)  # rear tire stiffness
+    k_f2: Float[Array, ""] = eqx.field(default=36952.0, converter=_f)  # front suspension
+    k_r2: Float[Array, ""] = eqx.field(default=30130.0, converter=_f)  # rear suspension
+    n_f1: Float[Array, ""] = eqx.field(default=1.25, converter=_f)  # front tire exponent
+    n_r1: Float[Array, ""] = eqx.field(default=1.25, converter=_f)  # rear tire exponent
+    n_f2: Float[Array, ""] = eqx.field(default=1.5, converter=_f)  # front suspension exponent
+    n_r2: Float[Array, ""] = eqx.field(default=1.5, converter=_f)  # rear suspension exponent
+    c_f1u: Float[Array, ""] = eqx.field(default=10.0, converter=_f)  # N s/m
+    c_f1d: Float[Array, ""] = eqx.field(default=10.0, converter=_f)
+    c_r1u: Float[Array, ""] = eqx.field(default=10.0, converter=_f)
+    c_r1d: Float[Array, ""] = eqx.field(default=10.0, converter=_f)
+    c_f2u: Float[Array, ""] = eqx.field(default=500.0, converter=_f)
+    c_f2d: Float[Array, ""] = eqx.field(default=359.7, converter=_f)
+    c_r2u: Float[Array, ""] = eqx.field(default=500.0, converter=_f)
+    c_r2d: Float[Array, ""] = eqx.field(default=359.7, converter=_f)
+
+    def __check_init__(self):
+        for name, unit in _POSITIVE.items():
+            check_real(f"Vehicle.{name}", getattr(self, name), lo=0.0, lo_open=True, unit=unit)
+        for name, unit in _NONNEGATIVE.items():
+            check_real(f"Vehicle.{name}", getattr(self, name), lo=0.0, unit=unit)
+
+    @property
+    def wheelbase(self) -> Float[Array, "..."]:
+        """Axle distance `l_f + l_r`, m."""
+        return self.l_f + self.l_r
+
+    @property
+    def partial_masses(self) -> tuple[Float[Array, "..."], Float[Array, "..."]]:
+        """Body mass carried by the front and rear axle, `(m_bf, m_br)` in kg (eq. 11)."""
+        m_bf = self.m_b * self.l_r / self.wheelbase
+        m_br = self.m_b * self.l_f / self.wheelbase
+        return m_bf, m_br
+
+    def static_deflections(self) -> StaticDeflections:
+        """Static spring deformations from eq. 12 (positive, metres)."""
+        m_bf, m_br = self.partial_masses
+
+        def deflect(load, k, n):
+            return (load / k) ** (1.0 / n)
+
+        return StaticDeflections(
+            f1=deflect((m_bf + self.m_f) * self.g, self.k_f1, self.n_f1),
+            r1=deflect((m_br + self.m_r) * self.g, self.k_r1, self.n_r1),
+            f2=deflect(m_bf * self.g, self.k_f2, self.n_f2),
+            r2=deflect(m_br * self.g, self.k_r2, self.n_r2),
+        )
+
+    def seed_initial_state(self) -> Float[Array, "8"]:
+        """The seed's initial condition, eqs. 13-14.
+
+        It is *not* the static equilibrium (which is the zero state): it starts the body
+        about 0.3 m away from it, so a run from it begins with a large transient.
+
+        Returns:
+            State `[x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`, shape (8,).
+        """
+        ds = self.static_deflections()
+        L = self.wheelbase
+        delta_xb = (self.l_f * ds.r2 + self.l_r * ds.f2) / L
+        delta_theta = jnp.arcsin((ds.f2 - ds.r2) / L)
+        zero = jnp.zeros_like(delta_xb)
+        return jnp.stack([-delta_xb, zero, delta_theta, zero, -ds.f2, zero, -ds.r2, zero])
