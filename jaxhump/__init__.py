@@ -12,6 +12,34 @@ import jax
 if "JAX_ENABLE_X64" not in os.environ:
     jax.config.update("jax_enable_x64", True)
 
+from ._comfort import Band as Band
+from ._comfort import Passage as Passage
+from ._comfort import comfort_vs_speed as comfort_vs_speed
+from ._comfort import passage as passage
+from ._comfort import relative_threshold as relative_threshold
+from ._comfort import seat_acceleration as seat_acceleration
+from ._comfort import vibration_amplitude as vibration_amplitude
+from ._comfort import vibration_bands as vibration_bands
+from ._comfort import vibration_strength as vibration_strength
+from ._iso2631 import comfort_label as comfort_label
+from ._iso2631 import crest_factor as crest_factor
+from ._iso2631 import iso2631_response as iso2631_response
+from ._iso2631 import iso2631_weighting as iso2631_weighting
+from ._iso2631 import mtvv as mtvv
+from ._iso2631 import rms as rms
+from ._iso2631 import running_rms as running_rms
+from ._iso2631 import vdv as vdv
+from ._iso2631 import weighted_rms as weighted_rms
+from ._analysis import poincare_points as poincare_points
+from ._analysis import poincare_times as poincare_times
+from ._analysis import power_spectrum as power_spectrum
+from ._classify import MotionClass as MotionClass
+from ._classify import classify_motion as classify_motion
+from ._classify import classify_scan as classify_scan
+from ._classify import motion_regions as motion_regions
+from ._lyapunov import LyapunovResult as LyapunovResult
+from ._lyapunov import lyapunov_exponents as lyapunov_exponents
+from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._road import HumpRoad as HumpRoad
 from ._simulate import SimulationResult as SimulationResult
 from ._simulate import SolverError as SolverError
