@@ -30,6 +30,16 @@ from ._iso2631 import rms as rms
 from ._iso2631 import running_rms as running_rms
 from ._iso2631 import vdv as vdv
 from ._iso2631 import weighted_rms as weighted_rms
+from ._analysis import poincare_points as poincare_points
+from ._analysis import poincare_times as poincare_times
+from ._analysis import power_spectrum as power_spectrum
+from ._classify import MotionClass as MotionClass
+from ._classify import classify_motion as classify_motion
+from ._classify import classify_scan as classify_scan
+from ._classify import motion_regions as motion_regions
+from ._lyapunov import LyapunovResult as LyapunovResult
+from ._lyapunov import lyapunov_exponents as lyapunov_exponents
+from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._road import HumpRoad as HumpRoad
 from ._simulate import SimulationResult as SimulationResult
 from ._simulate import SolverError as SolverError
