@@ -46,6 +46,14 @@ from ._simulate import SolverError as SolverError
 from ._simulate import initial_state as initial_state
 from ._simulate import simulate as simulate
 from ._solvers import RK4 as RK4
+from ._sweep import SweepGrid as SweepGrid
+from ._sweep import SweepSettings as SweepSettings
+from ._sweep import SweepStoreError as SweepStoreError
+from ._sweep import SweepSummary as SweepSummary
+from ._sweep import load_sweep_config as load_sweep_config
+from ._sweep import open_sweep as open_sweep
+from ._sweep import run_sweep as run_sweep
+from ._plot_sweep import plot_sweep_maps as plot_sweep_maps
 from ._validation import KMH_TO_MS as KMH_TO_MS
 from ._vector_field import STATE_NAMES as STATE_NAMES
 from ._vector_field import Forces as Forces
