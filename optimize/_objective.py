@@ -1,0 +1,211 @@
+"""The design objective and its gradient through the simulation.
+
+Each sample is one vehicle of the fleet, one speed and one start phase: the vehicle starts
+at rest, the front wheel enters an endless hump zone at `t_on + phase * T` (`T = s / v`),
+and the comfort metric is taken over a finite time window. A finite window keeps the
+gradient of the average finite where the motion is sensitive (the body modes are very
+lightly damped and the motion can be chaotic); averaging over start phases and speeds
+smooths what remains.
+
+The objective's solve is the smoothed model (rounded hump corners, tanh damper switch)
+with fixed RK4 steps: its step grid does not move with the design, so reverse-mode
+gradients (diffrax's checkpointed adjoint) are the exact derivative of the discrete
+objective and agree with finite differences. The verification (`optimize.verify`) then
+uses the exact model with adaptive steps.
+"""
+
+from __future__ import annotations
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+import jaxhump
+from jaxhump._simulate import _Config, solve
+from jaxhump._validation import KMH_TO_MS
+
+from ._problem import DesignProblem, from_box, stack_vehicles, to_box
+
+__all__ = ["Objective"]
+
+
+def _metric_fn(problem: DesignProblem):
+    """The comfort metric of one sample: `(x, vehicle, speed_ms, phase) -> (m, ok)`."""
+    t_a, t_b = problem.window
+    dt = float(problem.dt)
+    n_skip = int(round(t_a / dt))
+    n_save = int(np.floor((t_b - t_a) / dt + 1e-9)) + 1
+    ts = jnp.asarray(dt * (n_skip + np.arange(n_save)))
+    n_steps = int(np.ceil(float(ts[-1]) / dt)) + 16
+    # One checkpoint per step: the state is small (8 numbers), so storing every step costs
+    # little memory and spares the backward pass any recomputation.
+    cfg = _Config(
+        solver=jaxhump.RK4(), rtol=1e-8, atol=1e-10, dt=dt, max_steps=n_steps, max_humps=0,
+        smoothing=float(problem.smoothing),
+        adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=n_steps),
+    )
+    metric = problem.metric
+
+    def sample(x, vehicle, speed_ms, phase):
+        t_on = problem.t_on + phase * x[0] / speed_ms
+        road = problem.road_for(x, t_on)
+        ys, result, _ = solve(vehicle, road, speed_ms, jnp.zeros(8), 0.0, ts, cfg)
+        args = jaxhump.ModelArgs(vehicle=vehicle, road=road, speed=speed_ms,
+                                 smoothing=cfg.smoothing)
+        acc = jax.vmap(jaxhump.vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
+        if metric == "rms":
+            m = jaxhump.rms(acc)
+        else:
+            m = jaxhump.weighted_rms(acc, dt, weighting=metric)
+        ok = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+        return m, ok
+
+    return sample
+
+
+def _aggregate(problem: DesignProblem):
+    """`J(r_legal, r_above)` from the per-speed metrics (fleet- and phase-averaged)."""
+    tau = float(problem.softmax_scale)
+    w = float(problem.above_weight)
+
+    def agg(r_legal, r_above):
+        if problem.aggregate == "softmax":
+            comfort = tau * (jax.nn.logsumexp(r_legal / tau) - jnp.log(r_legal.shape[0]))
+        else:
+            comfort = jnp.mean(r_legal)
+        above = jnp.mean(r_above) if r_above.shape[0] else jnp.zeros(())
+        return comfort - w * above, (comfort, above)
+
+    return agg
+
+
+class Objective:
+    """The objective of a `DesignProblem`, with per-sample gradients.
+
+    Call `value_and_grad(u)` in the unconstrained space of the search (`x = to_box(u)`),
+    or `evaluate(x)` / `gradient(x)` on a design vector. All compiled functions are built
+    once per problem and reused.
+
+    Example:
+        >>> import optimize
+        >>> obj = optimize.Objective(optimize.DesignProblem(n_speeds=2, n_above=1, n_phases=1))
+        >>> out = obj.evaluate([2.5, 0.15])
+        >>> sorted(out)[:3]
+        ['above', 'comfort', 'legal_speeds']
+    """
+
+    def __init__(self, problem: DesignProblem):
+        self.problem = problem
+        self.fleet = stack_vehicles(problem.vehicles)
+        speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
+        self.speeds_ms = jnp.asarray(speeds * KMH_TO_MS)
+        self.phases = jnp.arange(problem.n_phases, dtype=float) / problem.n_phases
+        lo, hi = problem.box
+        self.lo, self.hi = jnp.asarray(lo), jnp.asarray(hi)
+        self._metric = _metric_fn(problem)
+        self._agg = _aggregate(problem)
+        self._value_jit = jax.jit(self.value)
+        self._value_and_grad_x_jit = jax.jit(self.value_and_grad_x)
+
+    # --- per-sample values and gradients -------------------------------------------------
+    def samples(self, x, *, with_grad: bool = True):
+        """Metric (and its gradient w.r.t. `x`) of every sample.
+
+        Returns:
+            `(m, g, ok)`: metrics, shape (n_vehicles, n_speeds, n_phases), m/s^2; their
+            gradients (..., n_vars) (None without `with_grad`); solver success flags.
+        """
+        fn = self._metric
+        if with_grad:
+            fn = jax.value_and_grad(fn, has_aux=True)
+        over_phase = jax.vmap(fn, in_axes=(None, None, None, 0))
+        over_speed = jax.vmap(over_phase, in_axes=(None, None, 0, None))
+        over_fleet = jax.vmap(over_speed, in_axes=(None, 0, None, None))
+        out = over_fleet(x, self.fleet, self.speeds_ms, self.phases)
+        if with_grad:
+            (m, ok), g = out
+            return m, g, ok
+        m, ok = out
+        return m, None, ok
+
+    def _split(self, per_speed):
+        n = self.problem.n_speeds
+        return per_speed[:n], per_speed[n:]
+
+    def value(self, x):
+        """`(J, aux)` at design vector `x` without gradient (traceable)."""
+        m, _, ok = self.samples(x, with_grad=False)
+        r = jnp.mean(m, axis=(0, 2))
+        J, (comfort, above) = self._agg(*self._split(r))
+        return J, dict(comfort=comfort, above=above, per_speed=r, ok=jnp.all(ok))
+
+    def value_and_grad_x(self, x):
+        """`(J, dJ/dx, aux)` at design vector `x` (traceable).
+
+        `aux` holds the comfort and above-limit terms, per-speed metrics, the per-speed
+        gradients averaged over fleet and phases, their spread, and a gradient noise ratio:
+        the standard error of `dJ/dx` implied by the spread over phases and vehicles,
+        relative to `|dJ/dx|` (near or above 1 the gradient is mostly noise).
+        """
+        m, g, ok = self.samples(x)
+        r = jnp.mean(m, axis=(0, 2))
+        g_speed = jnp.mean(g, axis=(0, 2))
+        n_rep = m.shape[0] * m.shape[2]
+        g_spread = jnp.std(g, axis=(0, 2)) if n_rep > 1 else jnp.zeros_like(g_speed)
+        agg = self._agg
+        (J, (comfort, above)), dJ_dr = jax.value_and_grad(
+            lambda r: agg(*self._split(r)), has_aux=True
+        )(r)
+        dJ_dx = dJ_dr @ g_speed
+        stderr = jnp.sqrt(jnp.sum((dJ_dr[:, None] * g_spread) ** 2, axis=0) / max(n_rep, 1))
+        noise = jnp.linalg.norm(stderr) / (jnp.linalg.norm(dJ_dx) + 1e-30)
+        aux = dict(comfort=comfort, above=above, per_speed=r, grad_per_speed=g_speed,
+                   grad_spread=g_spread, noise_ratio=noise, ok=jnp.all(ok))
+        return J, dJ_dx, aux
+
+    def value_and_grad(self, u):
+        """`(J, dJ/du, aux)` in the unconstrained space of the search (traceable)."""
+        x, vjp = jax.vjp(lambda u: to_box(u, self.lo, self.hi), u)
+        J, dJ_dx, aux = self.value_and_grad_x(x)
+        (dJ_du,) = vjp(dJ_dx)
+        return J, dJ_du, dict(aux, x=x, grad_x=dJ_dx)
+
+    # --- plain calls on concrete designs -------------------------------------------------
+    def _check(self, x):
+        x = jnp.asarray(self.problem.vector(self.problem.layout(x)))
+        return x
+
+    def evaluate(self, x) -> dict:
+        """Objective and its parts at design vector `x` (shape (n_vars,)), as floats/arrays."""
+        J, aux = self._value_jit(self._check(x))
+        return _report(self, J, aux)
+
+    def gradient(self, x) -> dict:
+        """Like `evaluate`, with `grad` (dJ/dx, shape (n_vars,)) and reliability figures."""
+        J, dJ_dx, aux = self._value_and_grad_x_jit(self._check(x))
+        out = _report(self, J, aux)
+        out["grad"] = np.asarray(dJ_dx)
+        out["grad_per_speed"] = np.asarray(aux["grad_per_speed"])
+        out["grad_spread"] = np.asarray(aux["grad_spread"])
+        out["noise_ratio"] = float(aux["noise_ratio"])
+        return out
+
+    def to_u(self, x):
+        """Design vector -> unconstrained parameters of the search."""
+        return from_box(x, np.asarray(self.lo), np.asarray(self.hi))
+
+
+def _report(obj: Objective, J, aux) -> dict:
+    p = obj.problem
+    if not bool(aux["ok"]) or not np.isfinite(float(J)):
+        raise jaxhump.SolverError(
+            "the objective's fixed-step solve failed or became non-finite for this design; "
+            f"try a smaller dt (now {p.dt:g} s)"
+        )
+    r = np.asarray(aux["per_speed"])
+    return dict(
+        objective=float(J), comfort=float(aux["comfort"]), above=float(aux["above"]),
+        legal_speeds=p.legal_speeds, legal_metric=r[: p.n_speeds],
+        above_speeds=p.above_speeds, above_metric=r[p.n_speeds:],
+    )
