@@ -1,0 +1,109 @@
+"""Throughput of sweeps: 1 and 2 local Dask workers beside one plain vmapped call.
+
+All runs compute the same grid points with the same kernel and settings, in this one
+script, so the figures are comparable:
+
+- plain: one jitted, vmapped call over every point in this process (no chunks, no store);
+- in-process: `run_sweep(workers=0)`, chunked and stored, no Dask;
+- 1 worker, 2 workers: `run_sweep` on a spawned `LocalCluster`.
+
+"warm" figures exclude start-up and compilation (the kernel is compiled beforehand, the
+cluster already running: the steady state of a long sweep); "cold" figures include
+starting the cluster and compiling on each worker (what a short sweep pays).
+
+    python benchmarks/bench_sweep.py            # about 2-3 minutes on 2 cores
+    python benchmarks/bench_sweep.py --quick    # under a minute
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shutil
+import tempfile
+import time
+
+import numpy as np
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--speeds", type=int, default=32, help="number of speeds (x 4 widths x 2 duties)")
+    parser.add_argument("--t-end", type=float, default=2.0, help="simulated time per point, s")
+    parser.add_argument("--chunk-size", type=int, default=32)
+    parser.add_argument("--quick", action="store_true", help="a small grid, to check the script")
+    args = parser.parse_args()
+    if args.quick:
+        args.speeds, args.t_end = 8, 1.0
+
+    import dask
+    import distributed
+
+    import jaxhump
+    from jaxhump import _sweep
+
+    grid = jaxhump.SweepGrid(speed={"start": 40.0, "stop": 70.0, "num": args.speeds},
+                             width=[0.8, 0.9, 1.0, 1.2], duty=[0.45, 0.55], height=0.02)
+    settings = jaxhump.SweepSettings(t_end=args.t_end, t_transient=args.t_end / 2,
+                                     dt_save=2e-3, dt=1e-3)
+    n = grid.size
+    tmp = tempfile.mkdtemp(prefix="bench_sweep_")
+    stores = iter(range(1000))
+    print(f"{n} points ({grid}), t_end = {args.t_end:g} s, RK4 dt = 1 ms, chunk size "
+          f"{args.chunk_size}; {os.cpu_count()} CPU cores")
+
+    def sweep(**kw):
+        store = os.path.join(tmp, f"s{next(stores)}.zarr")
+        t = time.perf_counter()
+        s = jaxhump.run_sweep(grid, store, settings=settings, chunk_size=args.chunk_size,
+                              progress=False, **kw)
+        elapsed = time.perf_counter() - t
+        assert s.complete and s.n_failed == 0
+        return elapsed, store
+
+    # Plain: every point in one vmapped call.
+    job = _sweep._job(grid, settings, jaxhump.Vehicle(), jaxhump.HumpRoad(), grid.shape)
+    lanes = _sweep._block_lanes(grid, grid.shape, (0,) * len(grid.shape))
+    t = time.perf_counter()
+    plain = _sweep.compute_block(job, lanes)
+    plain_cold = time.perf_counter() - t
+    t = time.perf_counter()
+    plain = _sweep.compute_block(job, lanes)
+    plain_warm = time.perf_counter() - t
+
+    rows = [("plain vmapped call", plain_cold, plain_warm)]
+    cold, _ = sweep(workers=0)
+    warm, store = sweep(workers=0)
+    stored = xr_load(store)
+    np.testing.assert_allclose(stored["rms_acc"].values.reshape(-1), plain["rms_acc"], rtol=1e-12)
+    rows.append(("in-process chunks", cold, warm))
+
+    for workers in (1, 2):
+        t = time.perf_counter()
+        with dask.config.set({"distributed.worker.multiprocessing-method": "spawn"}):
+            cluster = distributed.LocalCluster(n_workers=workers, processes=True,
+                                               threads_per_worker=1, dashboard_address=None)
+        client = distributed.Client(cluster)
+        start = time.perf_counter() - t
+        first, _ = sweep(client=client)
+        warm, store = sweep(client=client)
+        np.testing.assert_allclose(xr_load(store)["rms_acc"].values.reshape(-1),
+                                   plain["rms_acc"], rtol=1e-12)
+        client.close()
+        cluster.close()
+        rows.append((f"{workers} local worker{'s' * (workers > 1)}", start + first, warm))
+
+    print(f"\n{'':22s} {'cold s':>8s} {'warm s':>8s} {'points/s warm':>14s} {'vs plain':>9s}")
+    for name, c, w in rows:
+        print(f"{name:22s} {c:8.2f} {w:8.2f} {n / w:14.1f} {plain_warm / w:8.2f}x")
+    shutil.rmtree(tmp, ignore_errors=True)
+
+
+def xr_load(store):
+    import xarray as xr
+
+    return xr.open_zarr(store, consolidated=False).load()
+
+
+if __name__ == "__main__":
+    main()
