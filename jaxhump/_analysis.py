@@ -6,8 +6,10 @@ the plots live with the other figures.
 
 from __future__ import annotations
 
+import functools
 import math
 
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -15,6 +17,17 @@ from jaxtyping import Array, Float
 from ._validation import check_real, is_traced
 
 __all__ = ["poincare_points", "poincare_times", "power_spectrum"]
+
+
+def check_int(name: str, value, lo: int, hi: int | None = None, note: str = "") -> None:
+    """Raise `ValueError` unless `value` is an integer (not a bool) in [lo, hi]."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+    ok = ok and value >= lo and (hi is None or value <= hi)
+    if not ok:
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ValueError(
+            f"{name} = {value!r} is outside the accepted range: an integer {rng}{note}"
+        )
 
 
 def poincare_times(period: float, t_start: float, t_stop: float, *, phase: float = 0.0,
@@ -67,7 +80,7 @@ def poincare_points(
     `t_m` (within `1e-9 * period`) its state is taken as it is; otherwise the state is
     interpolated by the cubic through the four nearest saved states (linear at the ends),
     which is accurate only when the saved states resolve the fastest motion well
-    (error about `(2 pi f dt_save)**4 / 100` at frequency `f`): for the hump road's
+    (error about `(2 pi f dt_save)**4 / 40` at frequency `f`): for the hump road's
     roughness sine, save at the strobe times themselves (`poincare_times`), as
     `jaxhump.scan_speeds` does.
 
@@ -153,7 +166,7 @@ def _default_nperseg(n: int) -> int:
     # segments, enough averaging to tame the variance, fine enough to split close lines.
     if n < 64:
         return n
-    return 1 << int(math.floor(math.log2(n / 4)))
+    return 1 << math.floor(math.log2(n / 4))
 
 
 def power_spectrum(
@@ -205,16 +218,19 @@ def power_spectrum(
     check_real("signal", x)
     if nperseg is None:
         nperseg = _default_nperseg(n)
-    if isinstance(nperseg, bool) or not isinstance(nperseg, (int, np.integer)) or not 2 <= nperseg <= n:
-        raise ValueError(f"nperseg = {nperseg!r} is outside the accepted range: an integer in [2, {n}]")
+    check_int("nperseg", nperseg, 2, n)
     if noverlap is None:
         noverlap = nperseg // 2
-    if isinstance(noverlap, bool) or not isinstance(noverlap, (int, np.integer)) or not 0 <= noverlap < nperseg:
-        raise ValueError(
-            f"noverlap = {noverlap!r} is outside the accepted range: an integer in [0, {nperseg - 1}]"
-        )
+    check_int("noverlap", noverlap, 0, nperseg - 1)
     if detrend not in ("constant", "linear", None, False):
         raise ValueError(f"detrend = {detrend!r} is not one of 'constant', 'linear', None")
+    return _welch(x, jnp.asarray(dt, dtype=x.dtype), int(nperseg), int(noverlap), detrend or None)
+
+
+@functools.partial(jax.jit, static_argnums=(2, 3, 4))
+def _welch(x, dt, nperseg: int, noverlap: int, detrend):
+    # One compiled function rather than a string of eager operations, each compiled apart.
+    n = x.shape[-1]
     step = nperseg - noverlap
     n_seg = (n - nperseg) // step + 1
     index = np.arange(n_seg)[:, None] * step + np.arange(nperseg)[None, :]
@@ -227,5 +243,5 @@ def power_spectrum(
     if nperseg % 2 == 0:
         double[-1] = 1.0
     psd = jnp.mean(spec, axis=-2) * double
-    freqs = jnp.fft.rfftfreq(nperseg, dt)
+    freqs = jnp.arange(nperseg // 2 + 1) / (nperseg * dt)
     return freqs, psd

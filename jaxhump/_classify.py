@@ -45,9 +45,10 @@ import dataclasses
 
 import numpy as np
 
+from ._analysis import check_int
 from ._validation import check_real
 
-__all__ = ["MotionClass", "classify_motion", "classify_scan", "motion_regions", "LABELS"]
+__all__ = ["LABELS", "MotionClass", "classify_motion", "classify_scan", "motion_regions"]
 
 #: The classes of motion, in the order of the table above.
 LABELS = ("periodic", "quasi-periodic", "chaotic", "not settled")
@@ -108,8 +109,7 @@ def _poincare_periodogram(points):
 def _check_options(rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol):
     check_real("rtol", rtol, lo=0.0, lo_open=True)
     check_real("atol", atol, lo=0.0)
-    if isinstance(max_period, bool) or not isinstance(max_period, (int, np.integer)) or max_period < 1:
-        raise ValueError(f"max_period = {max_period!r} is outside the accepted range: an integer >= 1")
+    check_int("max_period", max_period, 1)
     check_real("drift_tol", drift_tol, lo=0.0, lo_open=True)
     check_real("lyapunov_floor", lyapunov_floor, lo=0.0, unit="1/s")
     check_real("n_sigma", n_sigma, lo=0.0)
@@ -118,8 +118,8 @@ def _check_options(rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, o
 
 def _as_points(poincare, batched: bool) -> np.ndarray:
     p = np.asarray(poincare, dtype=float)
-    if p.ndim == (2 if batched else 1):
-        p = p[..., None]
+    if p.ndim == 1 and not batched:
+        p = p[:, None]
     want = "(n_speed, n_point, n_state)" if batched else "(n_point, n_state)"
     if p.ndim != (3 if batched else 2):
         raise ValueError(f"poincare must have shape {want}, got shape {np.shape(poincare)}")
@@ -300,7 +300,9 @@ def _check_spectrum(spectrum):
     try:
         freqs, psd = spectrum
     except (TypeError, ValueError):
-        raise ValueError("spectrum must be a pair (freqs_hz, psd), as power_spectrum returns") from None
+        raise ValueError(
+            "spectrum must be a pair (freqs_hz, psd), as power_spectrum returns"
+        ) from None
     freqs, psd = np.asarray(freqs, dtype=float), np.asarray(psd, dtype=float)
     if freqs.ndim != 1 or psd.shape != freqs.shape or freqs.shape[0] < 3:
         raise ValueError(

@@ -25,12 +25,13 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ._analysis import check_int
 from ._simulate import SolverError, _max_humps
 from ._solvers import RK4
 from ._validation import check_real, is_traced
 from ._vector_field import ModelArgs
 
-__all__ = ["lyapunov_exponents", "lyapunov_spectrum", "LyapunovResult"]
+__all__ = ["LyapunovResult", "lyapunov_exponents", "lyapunov_spectrum"]
 
 
 class LyapunovResult(eqx.Module):
@@ -74,7 +75,7 @@ def _edges(t0: float, t_transient: float, t_end: float, tau: float) -> np.ndarra
     parts = [np.array([t0])]
     for a, b in ((t0, t0 + t_transient), (t0 + t_transient, t_end)):
         if b > a:
-            n = max(1, int(math.ceil((b - a) / tau - 1e-9)))
+            n = max(1, math.ceil((b - a) / tau - 1e-9))
             parts.append(np.linspace(a, b, n + 1)[1:])
     return np.concatenate(parts)
 
@@ -198,7 +199,9 @@ def lyapunov_spectrum(
         [-0.1, -0.1]
     """
     if not callable(vector_field):
-        raise TypeError(f"vector_field must be callable f(t, y, args), got {type(vector_field).__name__}")
+        raise TypeError(
+            f"vector_field must be callable f(t, y, args), got {type(vector_field).__name__}"
+        )
     for name, value in (("t_end", t_end), ("t0", t0), ("t_transient", t_transient)):
         if is_traced(value):
             raise ValueError(f"{name} must be a concrete number (it sets the number of intervals)")
@@ -214,8 +217,7 @@ def lyapunov_spectrum(
     check_real("atol", atol, lo=0.0, lo_open=True)
     if dt is not None:
         check_real("dt", dt, lo=0.0, hi=float(renorm_interval), lo_open=True, unit="s")
-    if isinstance(n_batches, bool) or not isinstance(n_batches, (int, np.integer)) or n_batches < 2:
-        raise ValueError(f"n_batches = {n_batches!r} is outside the accepted range: an integer >= 2")
+    check_int("n_batches", n_batches, 2)
     y0 = jnp.asarray(y0)
     if not jnp.issubdtype(y0.dtype, jnp.floating):
         y0 = y0.astype(float)
@@ -223,12 +225,9 @@ def lyapunov_spectrum(
         raise ValueError(f"y0 must be a 1-D state vector, got shape {y0.shape}")
     check_real("y0", y0)
     n = y0.shape[0]
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or not 1 <= k <= n:
-        raise ValueError(f"k = {k!r} is outside the accepted range: an integer in [1, {n}] (the state size)")
-    if max_steps is not None and (
-        isinstance(max_steps, bool) or not isinstance(max_steps, (int, np.integer)) or max_steps < 1
-    ):
-        raise ValueError(f"max_steps = {max_steps!r} is outside the accepted range: an integer >= 1")
+    check_int("k", k, 1, n, " (the state size)")
+    if max_steps is not None:
+        check_int("max_steps", max_steps, 1)
     try:
         out = jax.eval_shape(vector_field, jnp.asarray(float(t0)), y0, args)
     except Exception as exc:  # a bad field or args: say so before any compilation
@@ -240,7 +239,7 @@ def lyapunov_spectrum(
         )
 
     edges = _edges(float(t0), float(t_transient), float(t_end), float(renorm_interval))
-    n_transient = int(np.searchsorted(edges, float(t0) + float(t_transient) - 1e-12 * span)) 
+    n_transient = int(np.searchsorted(edges, float(t0) + float(t_transient) - 1e-12 * span))
     n_avg = len(edges) - 1 - n_transient
     if n_avg < n_batches:
         raise ValueError(
@@ -251,6 +250,8 @@ def lyapunov_spectrum(
     tau = float(np.max(np.diff(edges)))
     if max_steps is None:
         max_steps = int(20000 * tau) + 4096
+    if max_humps is not None:
+        check_int("max_humps", max_humps, 0)
     hump_model = (
         isinstance(args, ModelArgs) and dt is None and args.road.corner_width == 0.0
     )
@@ -343,7 +344,8 @@ def lyapunov_exponents(
         max_humps: for the half-vehicle with the exact trapezoid (`args` a
             `jaxhump.ModelArgs`, `corner_width = 0`), the step controller is told the
             corner times of the road (as `simulate` does); this bounds the humps listed
-            per interval. Default from the speed, or 64 when the speed is traced.
+            per interval. Default from the speed, or 64 when the speed is traced; 0 lists
+            none (for a road without humps).
 
     Returns:
         The exponents, 1/s, largest first, shape (k,).

@@ -1,5 +1,7 @@
 """Lyapunov exponents (Benettin) against systems whose exponents are known."""
 
+import dataclasses
+
 import diffrax
 import jax
 import jax.numpy as jnp
@@ -97,19 +99,26 @@ def test_damped_oscillator_under_vmap():
 
 def test_hump_model_flat_road_linear_limit():
     # On a flat road the half-vehicle rests at equilibrium and its tangent dynamics is the
-    # linearisation there: the largest exponent is the largest real part of its eigenvalues
-    # (the heave mode's -zeta omega, about -0.04 1/s).
-    vehicle = jaxhump.Vehicle()
-    road = jaxhump.HumpRoad(h=0.0, A=0.0)
-    args = jaxhump.ModelArgs(vehicle, road, jnp.asarray(50.0 / 3.6))
+    # linearisation there (dampers made symmetric, so that the roundoff-level flicker of
+    # their switch leaves it linear): the exponents are the real parts of its eigenvalues,
+    # in pairs (heave about -0.049 1/s, pitch about -0.126 1/s). Over a finite time each
+    # pair's two exponents scatter about their mean, but the pair's sum, the growth of
+    # the mode's plane, is exact once the vectors have turned into it.
+    veh = jaxhump.Vehicle()
+    veh = dataclasses.replace(
+        veh, c_f1d=veh.c_f1u, c_r1d=veh.c_r1u, c_f2d=veh.c_f2u, c_r2d=veh.c_r2u
+    )
+    args = jaxhump.ModelArgs(veh, jaxhump.HumpRoad(h=0.0, A=0.0), jnp.asarray(50.0 / 3.6))
     y0 = jnp.zeros(8)
     jac = jax.jacfwd(lambda y: jaxhump.vector_field(0.0, y, args))(y0)
-    ref = np.sort(np.linalg.eigvals(np.asarray(jac)).real)[::-1]
-    lam = jaxhump.lyapunov_exponents(
-        jaxhump.vector_field, y0, args, t_end=300.0, t_transient=20.0, renorm_interval=1.0,
-    )
-    assert ref[0] < 0.0
-    assert abs(float(lam[0]) - ref[0]) < 0.1 * abs(ref[0])
+    ref = np.sort(np.linalg.eigvals(np.asarray(jac)).real)[::-1][:4]
+    lam = np.asarray(jaxhump.lyapunov_exponents(
+        jaxhump.vector_field, y0, args, t_end=100.0, t_transient=50.0, k=4,
+        renorm_interval=1.0, rtol=1e-6, atol=1e-8, max_humps=0,
+    ))
+    np.testing.assert_allclose(lam, ref, atol=0.015)
+    np.testing.assert_allclose(lam[:2].sum(), ref[:2].sum(), rtol=1e-3)
+    np.testing.assert_allclose(lam.sum(), ref.sum(), rtol=1e-3)
 
 
 def test_solver_failure_is_reported():
@@ -123,18 +132,18 @@ def test_solver_failure_is_reported():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(t_end=0.0), "t_end"),
-        (dict(t_end=10.0, t0=10.0), "t_end"),
-        (dict(t_end=10.0, t_transient=10.0), "t_transient"),
-        (dict(t_end=10.0, t_transient=-1.0), "t_transient"),
-        (dict(t_end=10.0, k=0), "k = 0"),
-        (dict(t_end=10.0, k=3), r"\[1, 2\]"),
-        (dict(t_end=10.0, renorm_interval=-0.1), "renorm_interval"),
-        (dict(t_end=10.0, renorm_interval=20.0), "renorm_interval"),
-        (dict(t_end=10.0, rtol=0.0), "rtol"),
-        (dict(t_end=10.0, dt=0.0), "dt"),
-        (dict(t_end=10.0, renorm_interval=2.0), "n_batches"),
-        (dict(t_end=float("nan")), "t_end"),
+        ({"t_end": 0.0}, "t_end"),
+        ({"t_end": 10.0, "t0": 10.0}, "t_end"),
+        ({"t_end": 10.0, "t_transient": 10.0}, "t_transient"),
+        ({"t_end": 10.0, "t_transient": -1.0}, "t_transient"),
+        ({"t_end": 10.0, "k": 0}, "k = 0"),
+        ({"t_end": 10.0, "k": 3}, r"\[1, 2\]"),
+        ({"t_end": 10.0, "renorm_interval": -0.1}, "renorm_interval"),
+        ({"t_end": 10.0, "renorm_interval": 20.0}, "renorm_interval"),
+        ({"t_end": 10.0, "rtol": 0.0}, "rtol"),
+        ({"t_end": 10.0, "dt": 0.0}, "dt"),
+        ({"t_end": 10.0, "renorm_interval": 2.0}, "n_batches"),
+        ({"t_end": float("nan")}, "t_end"),
     ],
 )
 def test_bad_arguments(kwargs, match):
