@@ -32,16 +32,23 @@ import hashlib
 import itertools
 import json
 import math
-import os
 import tomllib
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
 
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
 import numpy as np
+from jax.sharding import PartitionSpec as P
 
 from ._road import HumpRoad
-from ._validation import check_real
+from ._simulate import _Config, _max_humps, initial_state, solve
+from ._solvers import RK4
+from ._validation import KMH_TO_MS, check_real
+from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -384,17 +391,18 @@ def _road_dict(road: HumpRoad, swept) -> dict:
 
 def _job(grid: SweepGrid, settings: SweepSettings, vehicle, road, block) -> dict:
     """Everything a block's computation depends on, as plain JSON-able values."""
-    from ._simulate import _max_humps
-    from ._validation import KMH_TO_MS
-
     # One static bound for the whole sweep (fastest speed, narrowest width), so every
     # block shares one compiled call; fixed steps need no jump times at all.
     max_humps = 0 if settings.dt is not None else _max_humps(
         float(grid.axes["speed"].max()) * KMH_TO_MS, 0.0, float(settings.t_end),
         float(grid.axes["width"].min()), float(vehicle.wheelbase),
     )
+    from . import __version__
+
     job = {
         "version": STORE_VERSION,
+        # Another release may compute other numbers for the same inputs.
+        "jaxhump_version": __version__,
         "grid": grid.to_json(),
         "block": list(block),
         "settings": dataclasses.asdict(settings) | {"metrics": list(settings.metrics)},
@@ -416,14 +424,6 @@ _PREPARED: dict = {}
 
 def _block_metrics(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save):
     """Metrics of every lane (vmapped over the lane axis of `lanes`)."""
-    import diffrax
-    import jax
-    import jax.numpy as jnp
-
-    from ._simulate import solve
-    from ._validation import KMH_TO_MS
-    from ._vector_field import ModelArgs, vector_field
-
     def one(p):
         kw = {"s1": p["duty"] * p["width"], "s2": (1.0 - p["duty"]) * p["width"], "h": p["height"]}
         for extra in ("A", "sigma"):
@@ -459,9 +459,6 @@ def _block_call(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save, mes
     TRACE_COUNT += 1
     if mesh is None:
         return _block_metrics(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save)
-    import jax
-    from jax.sharding import PartitionSpec as P
-
     # Each device runs its own solver loop over its share of the lanes.
     body = jax.shard_map(
         lambda v, r, y, t, w, ln: _block_metrics(v, r, y, t, w, ln, cfg, metrics, dt_save),
@@ -471,7 +468,7 @@ def _block_call(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save, mes
     return body(vehicle, road, y0, ts, window, lanes)
 
 
-_block_jit = None
+_block_jit = eqx.filter_jit(_block_call)
 
 
 def _prepare(job: dict, n_lanes: int, shard: bool):
@@ -479,19 +476,8 @@ def _prepare(job: dict, n_lanes: int, shard: bool):
     key = (job["hash"], n_lanes, shard)
     if key in _PREPARED:
         return _PREPARED[key]
-    import diffrax
-    import equinox as eqx
-    import jax
-    import jax.numpy as jnp
-
-    from ._simulate import _Config, initial_state
-    from ._solvers import RK4
-
-    global _block_jit
     if not jax.config.jax_enable_x64:
         raise RuntimeError("jaxhump sweeps need float64: the worker runs with jax_enable_x64 off")
-    if _block_jit is None:
-        _block_jit = eqx.filter_jit(_block_call)
     st = job["settings"]
     vehicle = Vehicle(**job["vehicle"])
     road = HumpRoad(**job["road"])
@@ -531,8 +517,6 @@ def trace_count() -> int:
 
 def local_device_count() -> int:
     """Number of local JAX devices of this process (used to pad blocks)."""
-    import jax
-
     return len(jax.local_devices())
 
 
@@ -548,9 +532,6 @@ def compute_block(job: dict, lanes: dict[str, np.ndarray], shard: bool = True) -
         Dict of numpy arrays, shape (L,): each metric, "solver_ok", "solver_result",
         "num_steps".
     """
-    import jax
-    import jax.numpy as jnp
-
     n = next(iter(lanes.values())).size
     vehicle, road, y0, ts, window, cfg, metrics, dt_save, mesh = _prepare(job, n, shard)
     lanes_j = {k: jnp.asarray(v, dtype=float) for k, v in lanes.items()}

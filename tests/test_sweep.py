@@ -6,7 +6,6 @@ its own compiled call), at the same fixed RK4 step.
 
 import json
 import shutil
-import warnings
 
 import numpy as np
 import pytest
@@ -171,6 +170,11 @@ def test_interrupted_sweep_resumes_to_identical_results_redoing_nothing(referenc
     def interrupted_after_two(job, lanes, shard):
         if len(calls) == 2:
             raise KeyboardInterrupt  # as Ctrl-C would, in the middle of the sweep
+        if len(calls) == 1:
+            # Readable while the sweep runs: the first block is there, whole.
+            now = jaxhump.open_sweep(store).load()
+            assert int(now["done"].sum()) == CHUNK
+            assert np.isfinite(now["rms_acc"].where(now["done"])).sum() == CHUNK
         calls.append(lanes["speed"][0])
         return _sweep.compute_block(job, lanes, shard)
 
