@@ -104,11 +104,16 @@ def run(args) -> int:
         check_map_args(args.v_min, args.v_limit, args.threshold)
 
     print(f"sweep: {grid}, chunk size {chunk_size}, store {args.out}")
-    summary = run_sweep(
-        grid, args.out, vehicle=vehicle, road=road, settings=settings, chunk_size=chunk_size,
-        workers=workers, scheduler=args.scheduler, overwrite=args.overwrite,
-        progress=not args.no_progress, max_chunks=args.max_chunks,
-    )
+    try:
+        summary = run_sweep(
+            grid, args.out, vehicle=vehicle, road=road, settings=settings,
+            chunk_size=chunk_size, workers=workers, scheduler=args.scheduler,
+            overwrite=args.overwrite, progress=not args.no_progress, max_chunks=args.max_chunks,
+        )
+    except KeyboardInterrupt:
+        print(f"interrupted: the chunks finished so far are stored in {args.out}; run the same "
+              f"command again to resume")
+        return 130
     print(f"{len(summary.computed)} chunk(s) computed, {summary.skipped} already stored, "
           f"{summary.n_chunks} in all (chunk shape {summary.block_shape}); "
           f"{'complete' if summary.complete else 'incomplete: run again to resume'}")
