@@ -16,6 +16,7 @@ from typing import Literal
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from ._validation import check_real, is_traced
@@ -32,7 +33,7 @@ def _n_humps(x):
 
 
 def _ramp(x, w: float):
-    """max(x, 0), or with w > 0 its convolution with a C1 bump of width w.
+    """max(x, 0), or with w > 0 its convolution with a parabolic bump of width w (area 1).
 
     The smoothed ramp is 0 for x <= -w/2, x for x >= w/2 and the quartic
     `w (tau**3 - tau**4 / 2)`, `tau = x / w + 1/2`, between: C2 in x, so the road
@@ -48,11 +49,16 @@ def _ramp(x, w: float):
 
 
 def _step(x, w: float):
-    """Heaviside step (1 for x >= 0), or its C1 smoothstep over width w. Returns (H, dH/dx)."""
+    """Heaviside step (1 for x >= 0), or a C2 smootherstep over width w. Returns (H, dH/dx).
+
+    C2 (not merely C1) because the step multiplies the roughness sine, which is not zero
+    at the zone's edges: a C1 step would leave the road height only C1 and its slope
+    kinked, where the rounded trapezoid is C2.
+    """
     if w == 0.0:
         return jnp.where(x >= 0.0, 1.0, 0.0), jnp.zeros_like(x)
     tau = jnp.clip(x / w + 0.5, 0.0, 1.0)
-    return 3.0 * tau**2 - 2.0 * tau**3, (6.0 * tau - 6.0 * tau**2) / w
+    return tau**3 * (10.0 - 15.0 * tau + 6.0 * tau**2), 30.0 * (tau * (1.0 - tau)) ** 2 / w
 
 
 class HumpRoad(eqx.Module):
@@ -101,6 +107,11 @@ class HumpRoad(eqx.Module):
         check_real("HumpRoad.t_on", self.t_on, unit="s")
         if self.n_humps is not None:
             check_real("HumpRoad.n_humps", self.n_humps, lo=1.0)
+            if not is_traced(self.n_humps) and np.any(np.asarray(self.n_humps) % 1.0 != 0.0):
+                raise ValueError(
+                    f"HumpRoad.n_humps = {np.asarray(self.n_humps)} is not a whole number "
+                    f"of humps (accepted: 1, 2, 3, ... or None for an endless zone)"
+                )
         check_real("HumpRoad.corner_width", self.corner_width, lo=0.0, unit="m")
         if self.corner_width > 0.0 and not is_traced(self.s1, self.s2):
             limit = jnp.minimum(self.s1 / 4.0, self.s2)

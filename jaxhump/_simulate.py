@@ -63,8 +63,11 @@ def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
 
 
 def _max_humps(speed_ms, t0, t1, s, wheelbase) -> int:
-    # Rounded up to a power of two: it sets an array size, so nearby speeds share a trace.
-    need = int(math.ceil(speed_ms * (t1 - t0) / s + wheelbase / s)) + 3
+    # The list of humps starts one wheelbase behind the front wheel (the lagging rear
+    # wheel) and must reach one wheelbase ahead of it (the rear wheel of the "seed"
+    # option leads), hence twice the wheelbase. Rounded up to a power of two: it sets an
+    # array size, so nearby speeds share a trace.
+    need = int(math.ceil(speed_ms * (t1 - t0) / s + 2.0 * wheelbase / s)) + 3
     return 1 << (need - 1).bit_length()
 
 
@@ -212,7 +215,8 @@ def simulate(
             raise ValueError(f"ts must be a 1-D array of save times, got shape {ts.shape}")
         if not is_traced(ts):
             tsn = np.asarray(ts)
-            check_real("ts", tsn, lo=float(t0), unit="s")
+            hi = None if is_traced(t_end) else float(t_end)
+            check_real("ts", tsn, lo=float(t0), hi=hi, unit="s")
             if np.any(np.diff(tsn) < 0):
                 raise ValueError("ts must be non-decreasing")
     speed_ms = jnp.asarray(speed_kmh, dtype=float) * KMH_TO_MS
