@@ -1,0 +1,292 @@
+"""Physics of the core model: equilibrium, linear limit, modes, energy, smoothing, the road.
+
+Every simulation here uses the same save times, tolerances and hump bound, so that they
+share one compiled solve (smoothing widths are static and each costs one compilation).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import diffrax
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+import scipy.linalg
+
+import jaxhump
+
+T_END = 2.0
+TS = np.linspace(0.0, T_END, 201)
+MAX_HUMPS = 64
+SEED = jaxhump.Vehicle()
+FLAT = jaxhump.HumpRoad(h=0.0, A=0.0)
+ROAD = jaxhump.HumpRoad()
+
+
+def sim(vehicle, road, speed_kmh, **kw):
+    return jaxhump.simulate(vehicle, road, speed_kmh, T_END, ts=TS, max_humps=MAX_HUMPS, **kw)
+
+
+# ---------------------------------------------------------------- equilibrium
+@pytest.mark.parametrize("scale", [1.0, 0.8, 1.25])
+def test_zero_state_is_static_equilibrium(scale):
+    veh = dataclasses.replace(SEED, m_b=SEED.m_b * scale, k_f2=SEED.k_f2 / scale,
+                              n_r1=SEED.n_r1 * scale, l_f=SEED.l_f * scale)
+    args = jaxhump.ModelArgs(veh, FLAT, jnp.asarray(15.0))
+    dy = np.asarray(jaxhump.vector_field(0.3, jnp.zeros(8), args))
+    assert np.max(np.abs(dy)) < 1e-11 * float(veh.g)
+
+
+def test_equilibrium_stays_put_on_flat_road():
+    res = sim(SEED, FLAT, 54.0, x0="equilibrium")
+    assert np.max(np.abs(np.asarray(res.ys))) < 1e-12
+    assert np.max(np.abs(np.asarray(res.body_acc))) < 1e-10
+
+
+def test_seed_initial_condition_is_eq14():
+    y0 = np.asarray(SEED.seed_initial_state())
+    ds = SEED.static_deflections()
+    # The seed's start is about 0.3 m below the equilibrium (SPEC.md).
+    assert -0.35 < y0[0] < -0.25
+    assert y0[4] == pytest.approx(-float(ds.f2)) and y0[6] == pytest.approx(-float(ds.r2))
+    # Eq. 13: the body line through the two suspension tops.
+    L = float(SEED.wheelbase)
+    assert np.sin(y0[2]) == pytest.approx(float(ds.f2 - ds.r2) / L)
+
+
+# ---------------------------------------------------------------- linear limit
+def linear_vehicle():
+    kw = {n: 1.0 for n in ("n_f1", "n_r1", "n_f2", "n_r2")}
+    for a in ("f1", "r1", "f2", "r2"):
+        kw[f"c_{a}d"] = getattr(SEED, f"c_{a}u")
+    return dataclasses.replace(SEED, **kw)
+
+
+def linear_system_matrix(veh):
+    """State matrix of the linear limit, built by hand from eq. 6 (small theta).
+
+    Deformation rates d = B q with q = (x_b, theta, x_f, x_r) and d = (f2, r2, f1, r1);
+    generalised forces -B^T (K d + C d'), so M q'' = -B^T K B q - B^T C B q'.
+    """
+    p = {f.name: float(getattr(veh, f.name)) for f in dataclasses.fields(veh)}
+    B = np.array([[1, -p["l_f"], -1, 0], [1, p["l_r"], 0, -1], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    K = B.T @ np.diag([p["k_f2"], p["k_r2"], p["k_f1"], p["k_r1"]]) @ B
+    C = B.T @ np.diag([p["c_f2u"], p["c_r2u"], p["c_f1u"], p["c_r1u"]]) @ B
+    Minv = np.diag(1.0 / np.array([p["m_b"], p["J"], p["m_f"], p["m_r"]]))
+    A = np.block([[np.zeros((4, 4)), np.eye(4)], [-Minv @ K, -Minv @ C]])
+    # (q, q') -> state order [x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]
+    perm = [0, 4, 1, 5, 2, 6, 3, 7]
+    return A[np.ix_(perm, perm)]
+
+
+def test_linear_limit_matches_matrix_exponential():
+    veh = linear_vehicle()
+    y0 = np.array([1e-3, 0.0, 1e-3, -2e-3, 5e-4, 0.0, -5e-4, 1e-2])
+    res = sim(veh, FLAT, 54.0, x0=y0)
+    A = linear_system_matrix(veh)
+    expected = np.stack([scipy.linalg.expm(A * t) @ y0 for t in TS])
+    got = np.asarray(res.ys)
+    # What is left is sin/cos of theta (relative theta**2 ~ 1e-6 of the 1e-3 motion) and
+    # the solver's rtol 1e-8: each state within 1e-5 of its own amplitude.
+    err = np.max(np.abs(got - expected), axis=0)
+    assert np.all(err < 1e-5 * np.max(np.abs(expected), axis=0)), err
+    assert np.max(np.abs(expected[:, 0])) > 5e-4
+
+
+def test_linear_limit_jacobian_is_the_hand_built_matrix():
+    veh = linear_vehicle()
+    args = jaxhump.ModelArgs(veh, FLAT, jnp.asarray(15.0))
+    jac = jax.jacfwd(lambda y: jaxhump.vector_field(0.0, y, args))(jnp.zeros(8))
+    np.testing.assert_allclose(np.asarray(jac), linear_system_matrix(veh), rtol=1e-12, atol=1e-9)
+
+
+# ---------------------------------------------------------------- modes
+def test_modes_of_seed_model_are_those_of_spec():
+    # The dampers switch at zero relative velocity, so the exact model has no Jacobian
+    # there; the smoothed model's (any eps << velocities) has the mean coefficient
+    # (c_u + c_d) / 2, which is the linearisation SPEC.md quotes.
+    args = jaxhump.ModelArgs(SEED, FLAT, jnp.asarray(15.0), smoothing=1e-7)
+    jac = np.asarray(jax.jacfwd(lambda y: jaxhump.vector_field(0.0, y, args))(jnp.zeros(8)))
+    lam = np.linalg.eigvals(jac)
+    lam = lam[lam.imag > 0]
+    lam = lam[np.argsort(np.abs(lam))]
+    f_n = np.abs(lam) / (2 * np.pi)  # undamped natural frequency, Hz
+    f_d = lam.imag / (2 * np.pi)  # damped frequency, Hz
+    zeta = -lam.real / np.abs(lam)
+    assert f_n[0] == pytest.approx(0.63, abs=0.005) and zeta[0] == pytest.approx(0.011, abs=5e-4)
+    assert f_n[1] == pytest.approx(1.05, abs=0.005) and zeta[1] == pytest.approx(0.017, abs=5e-4)
+    assert np.all((f_d[2:] > 4.8) & (f_d[2:] < 4.95))
+    np.testing.assert_allclose(zeta[2:], 0.17, atol=2e-3)
+    # Body free oscillations decay with time constants of roughly 24 s and 9 s.
+    tau = -1.0 / lam.real
+    assert 20 < tau[0] < 28 and 7 < tau[1] < 11
+
+
+# ---------------------------------------------------------------- energy balance
+def energy(veh, y, fr):
+    kinetic = 0.5 * (veh.m_b * y[1] ** 2 + veh.J * y[3] ** 2 + veh.m_f * y[5] ** 2
+                     + veh.m_r * y[7] ** 2)
+    k = {"f1": veh.k_f1, "f2": veh.k_f2, "r1": veh.k_r1, "r2": veh.k_r2}
+    n = {"f1": veh.n_f1, "f2": veh.n_f2, "r1": veh.n_r1, "r2": veh.n_r2}
+    springs = sum(k[a] * jnp.abs(fr.D[a]) ** (n[a] + 1) / (n[a] + 1) for a in k)
+    gravity = veh.g * (veh.m_b * y[0] + veh.m_f * y[4] + veh.m_r * y[6])
+    return kinetic + springs + gravity
+
+
+def test_energy_balance():
+    """E(t) - E(0) = road work - damper dissipation, powers integrated with the state."""
+    veh, road, v = SEED, ROAD, 54.0 * jaxhump.KMH_TO_MS
+    args = jaxhump.ModelArgs(veh, road, jnp.asarray(v))
+
+    def augmented(t, z, args):
+        y = z[:8]
+        fr = jaxhump.forces(t, y, args)
+        _, xd_fd, _, xd_rd = fr.road
+        tire_f = fr.F_s["f1"] + fr.F_c["f1"]
+        tire_r = fr.F_s["r1"] + fr.F_c["r1"]
+        # The tire forces act on the road; the road's motion does work against them.
+        p_road = -(tire_f * xd_fd + tire_r * xd_rd)
+        p_damp = sum(fr.F_c[a] * fr.Ddot[a] for a in fr.F_c)
+        return jnp.concatenate([jaxhump.vector_field(t, y, args), jnp.stack([p_road, p_damp])])
+
+    @jax.jit
+    def run(y0):
+        jumps = road.kink_times(jnp.asarray(v), veh.wheelbase, 0.0, T_END, MAX_HUMPS)
+        ctrl = diffrax.ClipStepSizeController(
+            diffrax.PIDController(rtol=1e-10, atol=1e-12), jump_ts=jumps)
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(augmented), diffrax.Dopri8(), 0.0, T_END, None,
+            jnp.concatenate([y0, jnp.zeros(2)]), args, saveat=diffrax.SaveAt(ts=TS),
+            stepsize_controller=ctrl, max_steps=100_000)
+        return sol.ys
+
+    for x0 in ("equilibrium", "seed"):
+        zs = run(jaxhump.initial_state(veh, x0))
+        ys, w_road, w_damp = zs[:, :8], zs[:, 8], zs[:, 9]
+        E = jax.vmap(lambda t, y: energy(veh, y, jaxhump.forces(t, y, args)))(TS, ys)
+        balance = np.asarray((E - E[0]) - (w_road - w_damp))
+        scale = float(jnp.max(jnp.abs(w_damp)))
+        assert scale > 1.0  # J: the dampers really work
+        assert np.all(np.asarray(w_damp)[1:] > 0.0)
+        assert np.max(np.abs(balance)) < 1e-7 * max(scale, float(jnp.max(jnp.abs(w_road))))
+
+
+# ---------------------------------------------------------------- smoothing
+def test_smoothed_model_converges_to_exact():
+    exact = np.asarray(sim(SEED, ROAD, 54.0).ys)
+    errors = []
+    for eps in (1e-2, 1e-3, 1e-4):
+        ys = np.asarray(sim(SEED, ROAD, 54.0, smoothing=eps).ys)
+        errors.append(np.max(np.abs(ys[:, 0] - exact[:, 0])))
+    # Each tenfold smaller eps shrinks the body heave error at least threefold.
+    assert errors[1] < errors[0] / 3 and errors[2] < errors[1] / 3, errors
+    assert errors[2] < 1e-6
+
+
+def test_smoothed_forces_converge_pointwise():
+    rng = np.random.default_rng(0)
+    y = jnp.asarray(rng.normal(scale=[1e-2, 0.1, 1e-2, 0.1, 1e-2, 0.3, 1e-2, 0.3]))
+    exact = jaxhump.vector_field(0.37, y, jaxhump.ModelArgs(SEED, ROAD, jnp.asarray(15.0)))
+    errs = [
+        float(jnp.max(jnp.abs(jaxhump.vector_field(
+            0.37, y, jaxhump.ModelArgs(SEED, ROAD, jnp.asarray(15.0), smoothing=e)) - exact)))
+        for e in (1e-2, 1e-4, 1e-6)
+    ]
+    assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-6
+
+
+# ---------------------------------------------------------------- the road
+def exact_trapezoid(p, h, s1, s2):
+    s = s1 + s2
+    u = np.mod(p, s)
+    a = s1 / 4
+    return np.where(u < a, h * u / a, np.where(u < s1 - a, h, np.where(u < s1, h * (s1 - u) / a, 0.0)))
+
+
+@pytest.mark.parametrize("duty", [0.3, 0.5, 0.65])
+def test_exact_trapezoid_shape_and_duty(duty):
+    road = jaxhump.HumpRoad.from_width_duty(1.2, duty, h=0.03, A=0.0)
+    p = np.linspace(0.0, 6.0, 24001)
+    z, _ = road.height(jnp.asarray(p))
+    np.testing.assert_allclose(np.asarray(z), exact_trapezoid(p, 0.03, 1.2 * duty, 1.2 * (1 - duty)),
+                               atol=1e-14)
+    assert np.mean(np.asarray(z)[:-1] > 1e-12) == pytest.approx(duty, abs=1e-3)
+    assert float(road.duty) == pytest.approx(duty) and float(road.width) == pytest.approx(1.2)
+    assert float(road.hump_period(15.0)) == pytest.approx(1.2 / 15.0)
+
+
+@pytest.mark.parametrize("corner_width", [0.0, 0.02])
+def test_slope_is_derivative_of_height(corner_width):
+    road = jaxhump.HumpRoad(s1=0.45, s2=0.55, corner_width=corner_width)
+    p = np.linspace(-0.3, 4.0, 2001) + 1e-4
+    d = 1e-6
+    z_plus, _ = road.height(jnp.asarray(p + d))
+    z_minus, _ = road.height(jnp.asarray(p - d))
+    _, slope = road.height(jnp.asarray(p))
+    fd = (np.asarray(z_plus) - np.asarray(z_minus)) / (2 * d)
+    corners = np.concatenate([[0.0], (np.arange(5)[:, None] + np.array([0, .25, .75, 1.0]) * 0.45
+                                      / 1.0).ravel()])
+    away = np.min(np.abs(p[:, None] - corners[None, :]), axis=1) > 2 * d
+    np.testing.assert_allclose(np.asarray(slope)[away], fd[away], atol=1e-6)
+    # The analytic time derivative under the wheel is speed times the slope.
+    v = 12.0
+    _, xd_fd, _, _ = road.wheel_inputs(jnp.asarray(p / v), v, 2.5)
+    np.testing.assert_allclose(np.asarray(xd_fd), v * np.asarray(slope), rtol=1e-9, atol=1e-9)
+
+
+def test_rear_wheel_lag_and_seed_sign():
+    L, v = float(SEED.wheelbase), 15.0
+    t = np.linspace(0.0, 1.0, 501)
+    lag = jaxhump.HumpRoad(t_on=0.2)
+    seed = jaxhump.HumpRoad(t_on=0.2, rear_wheel="seed")
+    x_fd, _, x_rd, _ = lag.wheel_inputs(jnp.asarray(t), v, L)
+    x_fd_later, _, _, _ = lag.wheel_inputs(jnp.asarray(t - L / v), v, L)
+    np.testing.assert_allclose(np.asarray(x_rd), np.asarray(x_fd_later), atol=1e-15)
+    _, _, x_rd_seed, _ = seed.wheel_inputs(jnp.asarray(t), v, L)
+    x_fd_ahead, _, _, _ = seed.wheel_inputs(jnp.asarray(t + L / v), v, L)
+    np.testing.assert_allclose(np.asarray(x_rd_seed), np.asarray(x_fd_ahead), atol=1e-15)
+    # With the physical lag the rear wheel is still on the flat road when the front one
+    # is on the first hump.
+    assert np.all(np.asarray(x_rd)[t < 0.2 + L / v] == 0.0)
+    assert np.any(np.asarray(x_fd)[t < 0.2 + L / v] > 0.0)
+
+
+@pytest.mark.parametrize("corner_width", [0.0, 0.02])
+def test_flat_before_zone_and_after_last_hump(corner_width):
+    road = jaxhump.HumpRoad(t_on=1.0, n_humps=3, corner_width=corner_width)
+    w = corner_width / 2
+    p = np.linspace(-2.0, 6.0, 8001)
+    z, dz = road.height(jnp.asarray(p))
+    outside = (p < -w) | (p > 3.0 + w)
+    assert np.all(np.asarray(z)[outside] == 0.0) and np.all(np.asarray(dz)[outside] == 0.0)
+    assert np.max(np.asarray(z)[(p > 0) & (p < 3)]) > 0.02
+    assert float(road.zone_length()) == pytest.approx(3.0)
+
+
+def test_rounded_corners_converge_and_have_continuous_slope():
+    p = np.linspace(-0.2, 3.0, 64001)
+    exact_z, exact_dz = (np.asarray(a) for a in jaxhump.HumpRoad().height(jnp.asarray(p)))
+    errs = []
+    for w in (0.04, 0.02, 0.01, 0.005):
+        z, dz = (np.asarray(a) for a in jaxhump.HumpRoad(corner_width=w).height(jnp.asarray(p)))
+        errs.append(np.max(np.abs(z - exact_z)))
+        # Continuous slope: neighbouring samples differ by O(grid), never by a jump.
+        assert np.max(np.abs(np.diff(dz))) < 0.2 * np.max(np.abs(np.diff(exact_dz)))
+        assert np.max(z) <= 0.02 + 0.0015 + 1e-12
+    # The height error is proportional to the corner width.
+    np.testing.assert_allclose(np.array(errs[:-1]) / np.array(errs[1:]), 2.0, rtol=0.1)
+    assert errs[-1] < 0.1 * 0.005
+
+
+def test_rounded_road_is_smooth_in_layout():
+    # d z / d s1 at a fixed position: continuous across a range of s1 (no jumps).
+    p = jnp.asarray(2.3)
+
+    def z_of(s1):
+        return jaxhump.HumpRoad(s1=s1, s2=1.0 - s1, corner_width=0.02).height(p)[0]
+
+    s1 = jnp.linspace(0.3, 0.7, 4001)
+    dz = np.asarray(jax.vmap(jax.grad(z_of))(s1))
+    assert np.max(np.abs(np.diff(dz))) < 0.05 * np.max(np.abs(dz))
