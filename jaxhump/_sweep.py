@@ -841,6 +841,8 @@ def run_sweep(
     block = block_shape(grid.shape, int(chunk_size))
     job = _job(grid, settings, vehicle, road, block)
 
+    if path.exists() and not path.is_dir():
+        raise SweepStoreError(f"{str(path)!r} is a file, not a sweep store folder")
     if path.exists() and overwrite:
         shutil.rmtree(path)
     if path.exists() and any(path.iterdir()):
