@@ -40,7 +40,14 @@ from ._classify import motion_regions as motion_regions
 from ._lyapunov import LyapunovResult as LyapunovResult
 from ._lyapunov import lyapunov_exponents as lyapunov_exponents
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
+from ._plot_dynamics import plot_bifurcation as plot_bifurcation
+from ._plot_dynamics import plot_motion_panel as plot_motion_panel
+from ._plot_dynamics import plot_trajectory_panel as plot_trajectory_panel
 from ._road import HumpRoad as HumpRoad
+from ._scan import load_scan as load_scan
+from ._scan import save_scan as save_scan
+from ._scan import scan_params as scan_params
+from ._scan import scan_speeds as scan_speeds
 from ._simulate import SimulationResult as SimulationResult
 from ._simulate import SolverError as SolverError
 from ._simulate import initial_state as initial_state

@@ -1,0 +1,99 @@
+"""`jaxhump scan`: a speed scan with its bifurcation diagrams, classes of motion and data."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from ._params_io import add_param_arguments, params_from_args
+
+
+def register(sub) -> None:
+    p = sub.add_parser(
+        "scan", help="scan a speed range: Poincare points, bifurcation diagrams, motion classes",
+        description="Scan speeds v_min..v_max every --step km/h: integrate each speed from x0 "
+        "at t = 0 to --t-end, keep the states at multiples of the hump period after "
+        "--t-transient, classify the motion, write scan.nc and PNG figures to --out and "
+        "print the speed regions of each class.",
+    )
+    p.add_argument("--v-min", type=float, default=45.0, help="lowest speed, km/h (default 45)")
+    p.add_argument("--v-max", type=float, default=70.0, help="highest speed, km/h (default 70)")
+    p.add_argument("--step", type=float, default=0.2, help="speed step, km/h (default 0.2)")
+    p.add_argument("--t-end", type=float, default=20.0, help="simulated time, s (default 20)")
+    p.add_argument("--t-transient", type=float, default=0.0,
+                   help="time discarded before the first Poincare point, s (default 0)")
+    p.add_argument("--x0", choices=["equilibrium", "seed"], default="equilibrium",
+                   help="initial condition (default: static equilibrium; seed: eq. 14)")
+    p.add_argument("--rtol", type=float, default=1e-8, help="solver rtol (default 1e-8)")
+    p.add_argument("--atol", type=float, default=1e-10, help="solver atol (default 1e-10)")
+    p.add_argument("--chunk-size", type=int, default=16,
+                   help="speeds integrated together (default 16)")
+    p.add_argument("--lyapunov", action="store_true",
+                   help="also compute the largest Lyapunov exponent at each speed (slower)")
+    p.add_argument("--lyapunov-periods", type=int, default=200,
+                   help="length of each Lyapunov run, hump periods (default 200)")
+    p.add_argument("--panels", type=float, nargs="*", default=[], metavar="KMH",
+                   help="also draw the phase portrait / Poincare map / spectrum at these speeds")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    add_param_arguments(p)
+    p.set_defaults(func=run)
+
+
+def speed_range(v_min: float, v_max: float, step: float):
+    """Speeds v_min, v_min + step, ... up to v_max (included within 1e-9 of a step), km/h."""
+    import numpy as np
+
+    from ._validation import check_real
+
+    check_real("--v-min", v_min, lo=0.0, lo_open=True, unit="km/h")
+    check_real("--v-max", v_max, lo=float(v_min), unit="km/h")
+    check_real("--step", step, lo=0.0, lo_open=True, unit="km/h")
+    n = int(np.floor((v_max - v_min) / step + 1e-9)) + 1
+    return np.round(v_min + step * np.arange(n), 10)
+
+
+def run(args) -> int:
+    from ._validation import check_real
+
+    speeds = speed_range(args.v_min, args.v_max, args.step)
+    check_real("--t-end", args.t_end, lo=0.0, lo_open=True, unit="s")
+    check_real("--t-transient", args.t_transient, lo=0.0, hi=args.t_end, hi_open=True, unit="s")
+    check_real("--chunk-size", args.chunk_size, lo=1)
+    vehicle, road = params_from_args(args)
+    for v in args.panels:
+        check_real("--panels", v, lo=0.0, lo_open=True, unit="km/h")
+
+    import matplotlib.pyplot as plt
+
+    from ._classify import motion_regions
+    from ._plot_dynamics import plot_bifurcation, plot_motion_panel
+    from ._scan import save_scan, scan_speeds
+
+    ds = scan_speeds(
+        vehicle, road, speeds, t_end=args.t_end, t_transient=args.t_transient, x0=args.x0,
+        rtol=args.rtol, atol=args.atol, chunk_size=args.chunk_size, lyapunov=args.lyapunov,
+        lyapunov_options={"n_periods": args.lyapunov_periods}, progress=not args.no_progress,
+    )
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    path = save_scan(ds, out / "scan.nc")
+    written = [path]
+    for state in ("x_b", "theta"):
+        fig = plot_bifurcation(ds, state)
+        written.append(out / f"bifurcation_{state}.png")
+        fig.savefig(written[-1], dpi=110)
+        plt.close(fig)
+    for v in args.panels:
+        fig, _ = plot_motion_panel(vehicle, road, v, t_end=args.t_end,
+                                   t_transient=args.t_transient, x0=args.x0)
+        written.append(out / f"panel_{v:g}kmh.png")
+        fig.savefig(written[-1], dpi=110)
+        plt.close(fig)
+    print(f"scanned {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} km/h, t_end {args.t_end:g} s,"
+          f" transient {args.t_transient:g} s, x0 {args.x0}")
+    if "motion" in ds:
+        print("regions of motion:")
+        for label, lo, hi in motion_regions(ds.speed.values, ds.motion.values):
+            print(f"  {lo:7.2f} - {hi:7.2f} km/h  {label}")
+    print("wrote " + ", ".join(str(p) for p in written))
+    return 0

@@ -1,0 +1,484 @@
+"""Speed scans: one compiled, vmapped integration over many speeds (seed Figs. 3-4).
+
+Protocol. Every speed starts from `x0` at `t = 0`. Its Poincare (stroboscopic) times are the
+multiples of its own hump period locked to the road, `t_k = t_on + k T` with `T = s / v`, and
+the scan keeps those in `[t_transient, t_end]`: the first is the smallest `t_k >= t_transient`
+(and `>= 0`), and point `j` is at `t_first + j T`. Faster speeds have more hump periods in the
+window; arrays must have one length, so `point` is as long as the largest count and the speeds
+with fewer points are padded with NaN; `n_valid (speed)` says how many are real. `n_points`
+caps the count (the first `n_points` times of the window).
+
+Numerics. The integration is cut into segments of at most one hump period, each one
+`jaxhump._simulate.solve` call inside a `lax.scan`: the step-size controller is then told only
+the few trapezoid corners inside the segment (diffrax checks every listed corner at every
+step, so a 20 s run with all its corners listed costs thousands of comparisons per step),
+memory does not grow with the run's length, and the body acceleration is sampled
+`samples_per_period` times per period on the way (for its RMS) without keeping a trajectory.
+Speeds are integrated `chunk_size` at a time with one compiled function (the last chunk is
+padded), so a scan of 10^5 speeds needs memory for its Poincare points only:
+`n_speed * n_point * 8 * 8` bytes.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import warnings
+from pathlib import Path
+from typing import Literal
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._road import HumpRoad
+from ._simulate import SolverError, _Config, _max_humps, initial_state, solve
+from ._validation import KMH_TO_MS, check_real
+from ._vector_field import STATE_NAMES, ModelArgs, vector_field
+from ._vehicle import Vehicle
+
+__all__ = ["scan_speeds", "save_scan", "load_scan", "scan_params"]
+
+_ROAD_ATTRS = ["h", "s1", "s2", "A", "sigma", "t_on", "n_humps", "corner_width", "rear_wheel"]
+
+
+class _Protocol(eqx.Module):
+    """Static shape of a scan: the same for every chunk, so it compiles once."""
+
+    n_transient: int  # transient segments per speed (each at most one hump period)
+    n_record: int  # recorded hump periods per speed (Poincare points - 1)
+    samples_per_period: int
+    cfg: _Config
+
+
+def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
+    """Integrate one speed; returns Poincare points, sum of squared body acc., status."""
+    cfg = proto.cfg
+    period = road.hump_period(speed_ms)
+    t_first = road.t_on + m_first * period
+    args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=cfg.smoothing)
+    ok0 = jnp.asarray(True)
+    steps0 = jnp.asarray(0, dtype=jnp.int64)
+
+    def advance(y, ok, t0, ts):
+        ys, result, num = solve(vehicle, road, speed_ms, y, t0, ts, cfg)
+        good = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+        # After a failure, carry on from the last good state (finite, cheap to step) and
+        # remember the failure; the speed is reported, never returned as if it were fine.
+        ys = jnp.where(good, ys, y[None, :])
+        return ys, ok & good, num
+
+    y, ok, steps = y0, ok0, steps0
+    if proto.n_transient > 0:
+        seg = t_first / proto.n_transient
+
+        def transient(carry, j):
+            y, ok, steps = carry
+            t1 = jnp.where(j == proto.n_transient - 1, t_first, (j + 1) * seg)
+            ys, ok, num = advance(y, ok, j * seg, t1[None])
+            return (ys[-1], ok, steps + num), None
+
+        (y, ok, steps), _ = jax.lax.scan(
+            transient, (y, ok, steps), jnp.arange(proto.n_transient, dtype=float)
+        )
+    y_first = y
+    n_sub = proto.samples_per_period
+    frac = jnp.arange(1, n_sub + 1, dtype=float) / n_sub
+
+    def record(carry, k):
+        y, ok, steps, sumsq = carry
+        t0 = road.t_on + (m_first + k) * period
+        ts = (t0 + frac * period).at[-1].set(road.t_on + (m_first + k + 1.0) * period)
+        ys, ok, num = advance(y, ok, t0, ts)
+        acc = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
+        valid = k + 1.0 < n_valid
+        sumsq = sumsq + jnp.where(valid, jnp.sum(acc**2), 0.0)
+        return (ys[-1], ok, steps + num, sumsq), ys[-1]
+
+    (y, ok, steps, sumsq), points = jax.lax.scan(
+        record, (y, ok, steps, jnp.asarray(0.0)), jnp.arange(proto.n_record, dtype=float)
+    )
+    points = jnp.concatenate([y_first[None, :], points], axis=0)
+    return points, sumsq, ok, steps
+
+
+@eqx.filter_jit
+def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, proto: _Protocol):
+    return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, None))(
+        vehicle, road, speeds_ms, y0s, m_first, n_valid, proto
+    )
+
+
+def _params_attrs(vehicle: Vehicle, road: HumpRoad) -> dict:
+    attrs = {}
+    for f in dataclasses.fields(vehicle):
+        attrs[f"vehicle_{f.name}"] = float(getattr(vehicle, f.name))
+    for name in _ROAD_ATTRS:
+        value = getattr(road, name)
+        if name == "rear_wheel":
+            attrs["road_rear_wheel"] = str(value)
+        elif value is None:
+            attrs[f"road_{name}"] = "none"
+        else:
+            attrs[f"road_{name}"] = float(value)
+    return attrs
+
+
+def scan_params(ds) -> tuple[Vehicle, HumpRoad]:
+    """The vehicle and road a scan dataset was computed with (from its attributes).
+
+    Example:
+        >>> vehicle, road = jaxhump.scan_params(ds)  # doctest: +SKIP
+    """
+    veh = {f.name: ds.attrs[f"vehicle_{f.name}"] for f in dataclasses.fields(Vehicle)}
+    rd = {}
+    for name in _ROAD_ATTRS:
+        value = ds.attrs[f"road_{name}"]
+        if name == "n_humps" and isinstance(value, str):
+            value = None
+        if name == "corner_width":
+            value = float(value)
+        rd[name] = value
+    return Vehicle(**veh), HumpRoad(**rd)
+
+
+def _resolve_x0(vehicle, x0, n_speed):
+    if isinstance(x0, str):
+        return np.broadcast_to(np.asarray(initial_state(vehicle, x0)), (n_speed, 8)), x0
+    arr = np.asarray(x0, dtype=float)
+    if arr.shape == (8,):
+        initial_state(vehicle, arr)
+        return np.broadcast_to(arr, (n_speed, 8)), "array"
+    if arr.shape == (n_speed, 8):
+        check_real("x0", arr)
+        return arr, "array"
+    raise ValueError(
+        f"x0 must be 'equilibrium', 'seed', an array of shape (8,) or one state per speed "
+        f"(shape ({n_speed}, 8)); got shape {arr.shape}"
+    )
+
+
+def scan_speeds(
+    vehicle: Vehicle,
+    road: HumpRoad,
+    speeds_kmh,
+    *,
+    t_end: float,
+    t_transient: float = 0.0,
+    x0="equilibrium",
+    n_points: int | None = None,
+    samples_per_period: int = 32,
+    chunk_size: int = 64,
+    solver: diffrax.AbstractSolver | None = None,
+    rtol: float = 1e-8,
+    atol: float = 1e-10,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    smoothing: float = 0.0,
+    on_failure: Literal["raise", "nan"] = "raise",
+    classify: bool = True,
+    lyapunov: bool = False,
+    lyapunov_options: dict | None = None,
+    progress: bool = True,
+):
+    """Poincare points and RMS body acceleration of the half-vehicle over many speeds.
+
+    See the module docstring for the protocol (Poincare times `t_on + k T` in
+    `[t_transient, t_end]`, NaN padding past `n_valid`).
+
+    Args:
+        vehicle: the half-vehicle.
+        road: the hump road.
+        speeds_kmh: forward speeds, km/h, each > 0, shape (n_speed,).
+        t_end: end of the simulated time, s.
+        t_transient: time discarded as transient before the first Poincare point, s,
+            in [0, t_end).
+        x0: initial state at t = 0: "equilibrium", "seed" (eq. 14), an array (8,) or one
+            state per speed (n_speed, 8).
+        n_points: at most this many Poincare points per speed (default: all in the window).
+        samples_per_period: body-acceleration samples per hump period for the RMS (uniform
+            over whole periods, so harmonics below half this count are exact).
+        chunk_size: speeds integrated together by one vmapped call.
+        solver: a diffrax solver (default `Dopri8`, or `RK4` with `dt`).
+        rtol, atol: tolerances of the adaptive step-size controller.
+        dt: a fixed step, s (None: adaptive steps, told the trapezoid's corners).
+        max_steps: step limit per segment (one hump period); default from its length.
+        smoothing: smoothing width of the model's switches (0: exact model).
+        on_failure: "raise" (default): `SolverError` naming the failed speeds; "nan": mark
+            them NaN, set `failed`, and warn.
+        classify: add `motion` and `period` from `jaxhump.classify_scan`.
+        lyapunov: add the Lyapunov exponent(s) `lyapunov (speed, exponent)` and their
+            standard errors `lyapunov_stderr` from `jaxhump.lyapunov_spectrum`, run on from
+            each speed's last Poincare point (the classification then uses them).
+        lyapunov_options: `n_periods` (length of the Lyapunov run in hump periods, default
+            200, renormalised once a period) and keyword arguments of
+            `jaxhump.lyapunov_spectrum` (`k`, `rtol`, ...).
+        progress: show a progress bar over chunks.
+
+    Returns:
+        `xarray.Dataset` with coordinates `speed` (km/h), `point`, `state`; variables
+        `poincare (speed, point, state)`, `t_first (speed)` (s), `hump_period (speed)` (s),
+        `n_valid (speed)`, `rms_body_acc (speed)` (m/s^2, over the recorded periods),
+        `num_steps (speed)`, `failed (speed)`, `x0 (speed, state)`, with `classify`
+        `motion (speed)` and `period (speed)` (on the last `min(n_valid)` points of each
+        speed; "failed" where the solver failed), with `lyapunov` `lyapunov` and
+        `lyapunov_stderr (speed, exponent)`; attributes give the vehicle, the road and
+        the protocol.
+
+    Raises:
+        ValueError: bad input, before anything is compiled.
+        SolverError: an integration failed (with `on_failure="raise"`).
+
+    Example:
+        >>> import numpy as np, jaxhump
+        >>> ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(),
+        ...                          np.arange(45.0, 70.1, 0.2), t_end=20.0, x0="seed")
+        >>> ds.poincare.sel(state="x_b").shape  # doctest: +SKIP
+        (126, 389)
+    """
+    import xarray as xr
+    from tqdm.auto import tqdm
+
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a jaxhump.Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(road, HumpRoad):
+        raise TypeError(f"road must be a jaxhump.HumpRoad, got {type(road).__name__}")
+    speeds = np.atleast_1d(np.asarray(speeds_kmh, dtype=float))
+    if speeds.ndim != 1 or speeds.size == 0:
+        raise ValueError(f"speeds_kmh must be a non-empty 1-D array, got shape {speeds.shape}")
+    check_real("speeds_kmh", speeds, lo=0.0, lo_open=True, unit="km/h")
+    check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
+    check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
+    check_real("samples_per_period", samples_per_period, lo=1)
+    check_real("chunk_size", chunk_size, lo=1)
+    check_real("rtol", rtol, lo=0.0, lo_open=True)
+    check_real("atol", atol, lo=0.0, lo_open=True)
+    check_real("smoothing", smoothing, lo=0.0)
+    if dt is not None:
+        check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
+    if n_points is not None:
+        check_real("n_points", n_points, lo=2)
+    if on_failure not in ("raise", "nan"):
+        raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
+    if np.asarray(road.width).ndim or np.asarray(vehicle.m_b).ndim:
+        raise ValueError("scan_speeds takes one vehicle and one road (scalar fields)")
+    x0s, x0_kind = _resolve_x0(vehicle, x0, speeds.size)
+
+    # The protocol, per speed, in whole hump periods locked to the road.
+    s = float(road.width)
+    t_on = float(road.t_on)
+    v_ms = speeds * KMH_TO_MS
+    period = s / v_ms
+    t_start = max(float(t_transient), 0.0)
+    m_first = np.ceil((t_start - t_on) / period - 1e-9)
+    m_first = np.maximum(m_first, np.ceil(-t_on / period - 1e-9))
+    t_first = t_on + m_first * period
+    counts = np.floor((float(t_end) - t_first) / period + 1e-9).astype(int) + 1
+    if n_points is not None:
+        counts = np.minimum(counts, int(n_points))
+    if np.any(counts < 2):
+        bad = speeds[counts < 2]
+        raise ValueError(
+            f"the window [t_transient, t_end] = [{float(t_transient):g}, {float(t_end):g}] s "
+            f"holds fewer than 2 hump periods at {bad[:5].tolist()} km/h; lengthen t_end"
+        )
+    n_transient = int(np.max(np.ceil(t_first / period - 1e-9))) if np.any(t_first > 0) else 0
+    n_record = int(np.max(counts)) - 1
+    seg = float(np.max(period))
+    wheelbase = float(vehicle.wheelbase)
+    max_humps = _max_humps(float(np.max(v_ms)), 0.0, seg + wheelbase / float(np.min(v_ms)),
+                           s, wheelbase)
+    if max_steps is None:
+        max_steps = int(20000 * seg) + 4096
+    check_real("max_steps", max_steps, lo=1)
+    if solver is None:
+        from ._solvers import RK4
+
+        solver = RK4() if dt is not None else diffrax.Dopri8()
+    cfg = _Config(
+        solver=solver, rtol=float(rtol), atol=float(atol), dt=None if dt is None else float(dt),
+        max_steps=int(max_steps), max_humps=int(max_humps), smoothing=float(smoothing),
+        adjoint=diffrax.ForwardMode(),  # no gradients through a scan; a plain loop is faster
+    )
+    proto = _Protocol(n_transient=n_transient, n_record=n_record,
+                      samples_per_period=int(samples_per_period), cfg=cfg)
+
+    n = speeds.size
+    chunk = int(min(chunk_size, n))
+    n_chunks = math.ceil(n / chunk)
+    points = np.full((n, n_record + 1, 8), np.nan)
+    sumsq = np.zeros(n)
+    ok = np.zeros(n, dtype=bool)
+    steps = np.zeros(n, dtype=np.int64)
+    bar = tqdm(total=n, desc="scan", unit="speed", disable=not progress)
+    try:
+        for c in range(n_chunks):
+            lo, hi = c * chunk, min((c + 1) * chunk, n)
+            idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last speed
+            out = _scan_chunk(
+                vehicle, road, jnp.asarray(v_ms[idx]), jnp.asarray(x0s[idx]),
+                jnp.asarray(m_first[idx]), jnp.asarray(counts[idx], dtype=float), proto,
+            )
+            p, q, g, ns = (np.asarray(a) for a in out)
+            k = hi - lo
+            points[lo:hi], sumsq[lo:hi], ok[lo:hi], steps[lo:hi] = p[:k], q[:k], g[:k], ns[:k]
+            bar.update(k)
+    finally:
+        bar.close()
+
+    failed = ~ok
+    if np.any(failed):
+        where = ", ".join(f"{v:g}" for v in speeds[failed][:20])
+        more = "" if failed.sum() <= 20 else f" and {failed.sum() - 20} more"
+        msg = (
+            f"the solver failed (step limit {cfg.max_steps} per hump period reached, step size "
+            f"collapsed or state non-finite) at {where}{more} km/h"
+        )
+        if on_failure == "raise":
+            raise SolverError(msg + "; raise max_steps, loosen rtol/atol or pass on_failure='nan'")
+        warnings.warn(msg + "; these speeds are NaN and flagged in `failed`", stacklevel=2)
+        points[failed] = np.nan
+    # Padding past each speed's window is NaN by design (see n_valid).
+    points[np.arange(n_record + 1)[None, :] >= counts[:, None]] = np.nan
+    rms = np.sqrt(sumsq / ((counts - 1) * samples_per_period))
+    rms[failed] = np.nan
+
+    ds = xr.Dataset(
+        {
+            "poincare": (("speed", "point", "state"), points, {
+                "long_name": "state at multiples of the hump period",
+                "units": "SI (m, m/s, rad, rad/s)"}),
+            "t_first": ("speed", t_first, {"long_name": "time of the first Poincare point",
+                                           "units": "s"}),
+            "hump_period": ("speed", period, {"units": "s"}),
+            "n_valid": ("speed", counts.astype(np.int64),
+                        {"long_name": "number of Poincare points in the window"}),
+            "rms_body_acc": ("speed", rms, {
+                "long_name": "RMS body vertical acceleration over the recorded periods",
+                "units": "m/s^2"}),
+            "num_steps": ("speed", steps, {"long_name": "accepted solver steps"}),
+            "failed": ("speed", failed.astype(np.int8), {"long_name": "solver failed (1)"}),
+            "x0": (("speed", "state"), np.array(x0s), {"long_name": "initial state at t = 0"}),
+        },
+        coords={
+            "speed": ("speed", speeds, {"units": "km/h", "long_name": "forward speed"}),
+            "point": ("point", np.arange(n_record + 1)),
+            "state": ("state", np.array(STATE_NAMES, dtype=object)),
+        },
+        attrs={
+            **_params_attrs(vehicle, road),
+            "t_end": float(t_end), "t_transient": float(t_transient), "x0": x0_kind,
+            "solver": type(solver).__name__, "rtol": float(rtol), "atol": float(atol),
+            "dt": "adaptive" if dt is None else float(dt), "smoothing": float(smoothing),
+            "samples_per_period": int(samples_per_period),
+            "protocol": "Poincare points at t_on + k*T in [t_transient, t_end], from x0 at t=0",
+        },
+    )
+    if lyapunov:
+        ds = _add_lyapunov(ds, vehicle, road, lyapunov_options or {}, progress)
+    if classify:
+        ds = _add_classification(ds)
+    return ds
+
+
+def _settled_points(ds) -> np.ndarray:
+    """The last `min(n_valid)` Poincare points of every speed, realigned (no padding)."""
+    p = ds.poincare.values
+    counts = ds.n_valid.values
+    m = int(np.min(counts))
+    out = np.empty((p.shape[0], m, p.shape[2]))
+    for i, c in enumerate(counts):
+        out[i] = p[i, c - m:c]
+    return out
+
+
+def _add_classification(ds):
+    from ._classify import classify_scan
+
+    settled = _settled_points(ds)
+    if settled.shape[1] < 8:
+        warnings.warn(
+            f"only {settled.shape[1]} Poincare points at some speed (8 needed): the motion is "
+            f"not classified; lengthen t_end - t_transient", stacklevel=3,
+        )
+        return ds
+    lyap = ds.lyapunov.values if "lyapunov" in ds else None
+    err = ds.lyapunov_stderr.values if "lyapunov" in ds else None
+    ok = ds.failed.values == 0
+    labels = np.full(ds.speed.size, "failed", dtype=object)
+    periods = np.zeros(ds.speed.size, dtype=np.int64)
+    if np.any(ok):
+        lab, per = classify_scan(settled[ok], None if lyap is None else lyap[ok],
+                                 lyapunov_error=None if err is None else err[ok])
+        labels[ok], periods[ok] = lab, per
+    ds["motion"] = ("speed", labels.astype(str).astype(object),
+                    {"long_name": "class of motion (jaxhump.classify_scan, on the last "
+                                  "min(n_valid) Poincare points)"})
+    ds["period"] = ("speed", periods,
+                    {"long_name": "period in hump periods (periodic motion; else 0)"})
+    return ds
+
+
+def _add_lyapunov(ds, vehicle, road, options, progress):
+    """Exponents from each speed's last Poincare point on, over whole hump periods."""
+    from tqdm.auto import tqdm
+
+    from ._lyapunov import lyapunov_spectrum
+
+    opts = dict(options)
+    n_periods = int(opts.pop("n_periods", 200))
+    check_real("lyapunov_options n_periods", n_periods, lo=20)
+    values, errors = [], []
+    n = ds.speed.size
+    for i in tqdm(range(n), desc="lyapunov", unit="speed", disable=not progress):
+        k = n_periods
+        if ds.failed.values[i]:
+            values.append(np.full(opts.get("k", 1), np.nan))
+            errors.append(np.full(opts.get("k", 1), np.nan))
+            continue
+        last = int(ds.n_valid.values[i]) - 1
+        period = float(ds.hump_period.values[i])
+        t0 = float(ds.t_first.values[i]) + last * period
+        args = ModelArgs(vehicle=vehicle, road=road,
+                         speed=jnp.asarray(float(ds.speed.values[i]) * KMH_TO_MS))
+        # One interval per hump period and the same count at every speed: one compilation.
+        res = lyapunov_spectrum(vector_field, jnp.asarray(ds.poincare.values[i, last]), args,
+                                t0=t0, t_end=t0 + k * period, renorm_interval=period, **opts)
+        values.append(np.asarray(res.exponents))
+        errors.append(np.asarray(res.stderr))
+    ds["lyapunov"] = (("speed", "exponent"), np.stack(values), {
+        "units": "1/s", "long_name": f"Lyapunov exponents over {n_periods} hump periods "
+                                      f"after the last Poincare point"})
+    ds["lyapunov_stderr"] = (("speed", "exponent"), np.stack(errors), {"units": "1/s"})
+    return ds
+
+
+def save_scan(ds, path) -> Path:
+    """Write a scan dataset to netCDF (h5netcdf engine). Returns the path.
+
+    Example:
+        >>> jaxhump.save_scan(ds, "scan.nc")  # doctest: +SKIP
+    """
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    ds.to_netcdf(path, engine="h5netcdf")
+    return path
+
+
+def load_scan(path):
+    """Read a scan dataset written by `save_scan` (fully into memory).
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+
+    Example:
+        >>> ds = jaxhump.load_scan("scan.nc")  # doctest: +SKIP
+    """
+    import xarray as xr
+
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"scan file {str(path)!r} does not exist")
+    return xr.load_dataset(path, engine="h5netcdf")
