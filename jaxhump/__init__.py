@@ -43,6 +43,10 @@ from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
 from ._plot_dynamics import plot_bifurcation as plot_bifurcation
 from ._plot_dynamics import plot_motion_panel as plot_motion_panel
 from ._plot_dynamics import plot_trajectory_panel as plot_trajectory_panel
+from . import _presets as presets
+from ._plot_comfort import plot_comfort_vs_speed as plot_comfort_vs_speed
+from ._plot_comfort import plot_vibration_histories as plot_vibration_histories
+from ._plot_comfort import plot_weightings as plot_weightings
 from ._road import HumpRoad as HumpRoad
 from ._scan import load_scan as load_scan
 from ._scan import save_scan as save_scan

@@ -1,0 +1,131 @@
+"""`jaxhump comfort`: a comfort metric against speed through a hump zone, and its bad bands."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from ._params_io import add_param_arguments, params_from_args
+
+_LAYOUT_FIELDS = ("h", "s1", "s2", "A", "sigma", "n_humps")
+
+
+def register(sub) -> None:
+    from ._comfort import METRICS, WINDOWS
+    from ._presets import PRESETS
+
+    p = sub.add_parser(
+        "comfort",
+        help="ride comfort (ISO 2631) against speed through a hump zone; prints the bad bands",
+        description="Drive through a finite hump zone from rest at each speed of a scan, "
+        "compute ride-comfort metrics over a window, and report the speed bands where the "
+        "chosen metric exceeds a threshold. Writes comfort_vs_speed.csv, "
+        "comfort_vs_speed.png and bands.json to --out.",
+    )
+    p.add_argument("--speeds", nargs=3, type=float, default=[10.0, 90.0, 1.0],
+                   metavar=("FROM", "TO", "STEP"),
+                   help="speed grid, km/h (default 10 90 1; TO included)")
+    p.add_argument("--layout", choices=sorted(PRESETS), default="seed",
+                   help="hump layout preset (default: the seed's humps, s = 1 m, delta = 50%%); "
+                   "--road KEY=VALUE overrides its fields")
+    zone = p.add_mutually_exclusive_group()
+    zone.add_argument("--n-humps", type=int, default=None, help="humps in the zone")
+    zone.add_argument("--zone-length", type=float, default=None,
+                      help="zone length, m (rounded up to whole hump periods; default 50 m for "
+                      "the seed layout, the preset's own count otherwise)")
+    p.add_argument("--t-on", type=float, default=2.0, help="zone entry time, s (default 2)")
+    p.add_argument("--t-settle", type=float, default=3.0,
+                   help="record kept after the zone, s (default 3)")
+    p.add_argument("--seat", type=float, default=0.0,
+                   help="seat position ahead of the centre of mass, m (default 0)")
+    p.add_argument("--metric", choices=list(METRICS), default="weighted_rms",
+                   help="metric for the bands (default: Wk-weighted r.m.s.)")
+    p.add_argument("--window", choices=list(WINDOWS), default="passage",
+                   help="window of the metric (default: passage)")
+    thr = p.add_mutually_exclusive_group()
+    thr.add_argument("--threshold", type=float, default=None,
+                     help="absolute threshold in the metric's unit (e.g. 0.315 m/s^2, ISO)")
+    thr.add_argument("--relative", type=float, default=None,
+                     help="threshold as a multiple of the scan's median (default 1.5)")
+    p.add_argument("--dt-save", type=float, default=1e-3, help="sample spacing, s")
+    p.add_argument("--rtol", type=float, default=1e-8, help="solver relative tolerance")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--out", default="out", help="output folder (default out/)")
+    add_param_arguments(p)
+    p.set_defaults(func=run)
+
+
+def _speed_grid(lo, hi, step):
+    import numpy as np
+
+    from ._validation import check_real
+
+    check_real("--speeds FROM", lo, lo=0.0, lo_open=True, unit="km/h")
+    check_real("--speeds TO", hi, lo=lo, lo_open=True, unit="km/h")
+    check_real("--speeds STEP", step, lo=0.0, lo_open=True, hi=hi - lo, unit="km/h")
+    n = int(np.floor((hi - lo) / step + 1e-9)) + 1
+    return lo + step * np.arange(n)
+
+
+def run(args) -> int:
+    import numpy as np
+
+    from ._comfort import comfort_vs_speed, relative_threshold, vibration_bands
+    from ._presets import PRESETS
+    from ._validation import check_real
+
+    speeds = _speed_grid(*args.speeds)
+    preset = PRESETS[args.layout]()
+    defaults = {k: getattr(preset, k) for k in _LAYOUT_FIELDS}
+    defaults = {k: (None if v is None else float(v)) for k, v in defaults.items()}
+    vehicle, road = params_from_args(args, road_defaults=defaults)
+    n_humps, zone_length = args.n_humps, args.zone_length
+    if n_humps is None and zone_length is None and args.layout == "seed":
+        zone_length = 50.0
+    if args.relative is not None:
+        check_real("--relative", args.relative, lo=0.0, lo_open=True)
+    if args.threshold is not None:
+        check_real("--threshold", args.threshold)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+
+    ds = comfort_vs_speed(
+        vehicle, road, speeds, metric=args.metric, window=args.window, seat=args.seat,
+        n_humps=n_humps, zone_length=zone_length, t_on=args.t_on, t_settle=args.t_settle,
+        dt_save=args.dt_save, rtol=args.rtol, progress=not args.no_progress,
+    )
+    values = np.asarray(ds[args.metric])
+    done = np.asarray(ds["speed_kmh"])
+    if args.threshold is not None:
+        threshold, how = float(args.threshold), "absolute"
+    else:
+        factor = 1.5 if args.relative is None else float(args.relative)
+        threshold = relative_threshold(values, factor)
+        how = f"{factor:g} x median"
+    bands = vibration_bands(done, values, threshold) if done.size >= 2 else []
+    ds.attrs.update(threshold=threshold, threshold_rule=how, layout=args.layout)
+
+    ds.to_dataframe().to_csv(out / "comfort_vs_speed.csv")
+    from ._plot_comfort import plot_comfort_vs_speed
+
+    unit = ds[args.metric].attrs["units"]
+    fig = plot_comfort_vs_speed(
+        ds, args.metric, threshold,
+        title=f"{args.layout} layout, s1 = {float(road.s1):g} m, s2 = {float(road.s2):g} m, "
+        f"h = {float(road.h) * 1e3:g} mm, {ds.attrs['n_humps']} humps",
+    )
+    fig.savefig(out / "comfort_vs_speed.png", dpi=120)
+    summary = {
+        "metric": args.metric, "unit": unit, "window": args.window, "seat_m": args.seat,
+        "threshold": threshold, "threshold_rule": how, "n_humps": ds.attrs["n_humps"],
+        "bands_kmh": [{"low": b.low, "high": b.high, "open_low": b.open_low,
+                       "open_high": b.open_high} for b in bands],
+    }
+    (out / "bands.json").write_text(json.dumps(summary, indent=2))
+    print(f"{args.metric} over the {args.window} ({ds.attrs['n_humps']} humps), "
+          f"{done[0]:g}-{done[-1]:g} km/h: max {values.max():.4g} {unit} at "
+          f"{done[int(values.argmax())]:g} km/h, median {np.median(values):.4g} {unit}")
+    print(f"threshold {threshold:.4g} {unit} ({how}): "
+          + ("no band" if not bands else "; ".join(b.describe() for b in bands)))
+    print(f"wrote {out / 'comfort_vs_speed.csv'}, .png and {out / 'bands.json'}")
+    return 0
