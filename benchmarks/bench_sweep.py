@@ -28,7 +28,8 @@ import numpy as np
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--speeds", type=int, default=32, help="number of speeds (x 4 widths x 2 duties)")
+    parser.add_argument("--speeds", type=int, default=32,
+                        help="number of speeds (x 4 widths x 2 duties)")
     parser.add_argument("--t-end", type=float, default=2.0, help="simulated time per point, s")
     parser.add_argument("--chunk-size", type=int, default=32)
     parser.add_argument("--quick", action="store_true", help="a small grid, to check the script")

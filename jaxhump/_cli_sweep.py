@@ -50,10 +50,12 @@ def register(sub) -> None:
     p.add_argument("--x0", choices=["equilibrium", "seed"], default=None,
                    help="initial condition (default: static equilibrium)")
     p.add_argument("--metric", default=None, help="metric of the maps (default: the first)")
-    p.add_argument("--v-min", type=float, default=None, help="lowest legal speed for the maps, km/h")
+    p.add_argument("--v-min", type=float, default=None,
+                   help="lowest legal speed for the maps, km/h")
     p.add_argument("--v-limit", type=float, default=None, help="speed limit for the maps, km/h")
     p.add_argument("--threshold", type=float, default=None,
-                   help="metric value marking the bad bands (default 0.315 m/s^2 for accelerations)")
+                   help="metric value marking the bad bands "
+                   "(default 0.315 m/s^2 for accelerations)")
     p.add_argument("--plot", metavar="FILE", default=None,
                    help="PNG of the maps (default: beside the store, <out>_<metric>.png)")
     p.add_argument("--no-plot", action="store_true", help="write no maps")

@@ -116,7 +116,9 @@ def _parse_axis(name: str, spec) -> np.ndarray:
             try:
                 spec = [float(v) for v in spec.split(",") if v.strip()]
             except ValueError:
-                raise ValueError(f"{name} = {spec!r} is not a number or a list of numbers") from None
+                raise ValueError(
+                    f"{name} = {spec!r} is not a number or a list of numbers"
+                ) from None
     if isinstance(spec, Mapping):
         keys = set(spec)
         if not ({"start", "stop"} <= keys and len(keys & {"step", "num"}) == 1
@@ -141,13 +143,17 @@ def _parse_axis(name: str, spec) -> np.ndarray:
             if isinstance(num, bool) or not float(num).is_integer() or num < 1:
                 raise ValueError(f"{name}: num = {num!r} must be a whole number >= 1")
             if num > 1 and stop == start:
-                raise ValueError(f"{name}: num = {num} points in the empty range [{start:g}, {stop:g}]")
+                raise ValueError(
+                    f"{name}: num = {num} points in the empty range [{start:g}, {stop:g}]"
+                )
             values = np.linspace(start, stop, int(num))
     else:
         try:
             values = np.atleast_1d(np.asarray(spec, dtype=float))
         except (TypeError, ValueError):
-            raise ValueError(f"{name} = {spec!r} is not a number, a list of numbers or a range") from None
+            raise ValueError(
+                f"{name} = {spec!r} is not a number, a list of numbers or a range"
+            ) from None
     if values.ndim != 1 or values.size == 0:
         raise ValueError(f"{name}: empty list of values (accepted: one or more numbers)")
     unit, _, lo, hi, lo_open, hi_open = AXES[name]
@@ -639,7 +645,9 @@ def open_sweep(store) -> "xarray.Dataset":  # noqa: F821
     try:
         job = json.loads(ds.attrs["sweep_job"])
     except json.JSONDecodeError:
-        raise SweepStoreError(f"{str(path)!r}: the sweep description in its attributes is corrupt") from None
+        raise SweepStoreError(
+            f"{str(path)!r}: the sweep description in its attributes is corrupt"
+        ) from None
     grid = job["grid"]
     missing = [v for v in _store_vars(job["settings"]["metrics"]) if v not in ds.variables]
     missing += [c for c in grid if c not in ds.coords]
@@ -649,7 +657,9 @@ def open_sweep(store) -> "xarray.Dataset":  # noqa: F821
         try:
             stored = np.asarray(ds[name].values, dtype=float)
         except Exception as err:
-            raise SweepStoreError(f"{str(path)!r} is corrupt: coordinate {name!r} unreadable ({err})") from None
+            raise SweepStoreError(
+                f"{str(path)!r} is corrupt: coordinate {name!r} unreadable ({err})"
+            ) from None
         if stored.shape != (len(values),) or not np.array_equal(stored, np.asarray(values)):
             raise SweepStoreError(f"{str(path)!r} is corrupt: coordinate {name!r} does not "
                                   f"match the grid recorded in its attributes")

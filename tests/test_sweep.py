@@ -204,7 +204,8 @@ def test_block_with_data_but_no_done_record_is_recomputed(reference, tmp_path):
     store = tmp_path / "s.zarr"
     shutil.copytree(ref_store, store)
     # A kill between a block's data and its done record leaves exactly this.
-    xr.Dataset({"done": (("speed", "width", "duty", "height"), np.zeros((1, 2, 1, 2), bool))}).to_zarr(
+    dims = ("speed", "width", "duty", "height")
+    xr.Dataset({"done": (dims, np.zeros((1, 2, 1, 2), bool))}).to_zarr(
         store, region={"speed": slice(2, 3), "width": slice(0, 2), "duty": slice(0, 1),
                        "height": slice(0, 2)}, consolidated=False)
     summary = jaxhump.run_sweep(small_grid(), store, settings=SETTINGS, chunk_size=CHUNK,
