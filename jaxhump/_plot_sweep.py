@@ -96,6 +96,7 @@ def plot_sweep_maps(
 
     unit = METRICS[metric][0]
     panels = [p for p in ("width", "duty") if p in ds.dims]
+    reached = False
     fig, axes = plt.subplots(1, len(panels), figsize=(6.0 * len(panels), 4.6), squeeze=False,
                              constrained_layout=True)
     speed = np.asarray(ds["speed"].values)
@@ -113,6 +114,7 @@ def plot_sweep_maps(
         y = np.asarray(ds[panel].values)
         mesh = ax.pcolormesh(_edges(speed), _edges(y), z, shading="flat", cmap="viridis")
         fig.colorbar(mesh, ax=ax, label=f"{metric} ({unit})")
+        reached |= threshold is not None and bool(np.any(z >= threshold))
         if (threshold is not None and speed.size > 1 and y.size > 1
                 and np.isfinite(z).any() and np.nanmax(z) >= threshold):
             zc = np.ma.masked_invalid(z)
@@ -142,7 +144,8 @@ def plot_sweep_maps(
         legal.append(f"legal speeds {v_min if v_min is not None else 0:g}-"
                      f"{v_limit if v_limit is not None else np.inf:g} km/h (outside greyed)")
     if threshold is not None:
-        legal.append(f"bad bands: {metric} >= {threshold:g} {unit} (red contour, hatched)")
+        legal.append(f"bad bands: {metric} >= {threshold:g} {unit} "
+                     + ("(red contour, hatched)" if reached else "(reached nowhere here)"))
     if legal:
         fig.suptitle("; ".join(legal), fontsize=9)
     if out is not None:
