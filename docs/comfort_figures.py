@@ -1,6 +1,7 @@
 """Regenerate the figures and tables of docs/comfort.md (Figs. 8-9, Table 2, presets).
 
-Run from the repository root: `python docs/comfort_figures.py [figs89|table2|presets|all]`.
+Run from the repository root: `python docs/comfort_figures.py [figs89|table2|presets|all]
+[--reuse]` (--reuse re-reads the scans saved in docs/data instead of running them again).
 Writes docs/figures/comfort_*.png and docs/data/comfort_*.csv and prints the tables.
 """
 
@@ -55,13 +56,34 @@ def figs89():
     fig.savefig(FIG / "comfort_weightings.png", dpi=120)
 
 
+REUSE = "--reuse" in sys.argv  # re-read docs/data/*.csv instead of scanning again
+
+
 def _scan(road, speeds, tag, **kw):
+    path = DATA / f"comfort_{tag}.csv"
+    if REUSE and path.exists():
+        import pandas as pd
+
+        ds = pd.read_csv(path).set_index("speed_kmh").to_xarray()
+        ds.attrs.update(s1_m=float(road.s1), s2_m=float(road.s2))
+        return ds
     t0 = time.time()
     ds = jaxhump.comfort_vs_speed(VEHICLE, road, speeds, metric="weighted_rms",
                                   window="passage", progress=False, **kw)
     ds.to_dataframe().to_csv(DATA / f"comfort_{tag}.csv")
     print(f"  [{tag}: {speeds.size} speeds in {time.time() - t0:.0f} s]", flush=True)
     return ds
+
+
+WHEEL_HOP_KMH_PER_M = 4.85 * 3.6  # hump frequency v / s at the wheel-hop mode (4.85 Hz)
+
+
+def _peak(s, y, period):
+    near = (s >= 0.8 * WHEEL_HOP_KMH_PER_M * period) & (s <= 1.3 * WHEEL_HOP_KMH_PER_M * period)
+    if not near.any():
+        return float("nan"), float("nan")
+    i = int(np.argmax(np.where(near, y, -np.inf)))
+    return s[i], y[i]
 
 
 def _table_rows(rows, threshold):
@@ -75,10 +97,11 @@ def _table_rows(rows, threshold):
         y = np.asarray(ds["weighted_rms"])
         bands = jaxhump.vibration_bands(s, y, threshold)
         rel = jaxhump.vibration_bands(s, y, jaxhump.relative_threshold(y, 2.0))
-        i = int(np.argmax(y))
+        vpk, ypk = _peak(s, y, ds.attrs["s1_m"] + ds.attrs["s2_m"])
         ax.plot(s, y, lw=1.1, label=label)
-        out.append((label, ref, bands, rel, s[i], y[i],
-                    float(np.max(np.asarray(ds["weighted_rms_pitch"])))))
+        out.append((label, ref, bands, rel, vpk, ypk,
+                    float(np.max(np.asarray(ds["weighted_rms_pitch"]))), s[int(np.argmax(y))],
+                    float(np.max(y))))
     ax.axhline(threshold, color="k", ls="--", lw=0.8, label=f"ISO {threshold} m/s^2")
     ax.set_yscale("log")
     ax.set_xlabel("speed [km/h]")
@@ -100,10 +123,12 @@ def table2():
     for lo, hi in {v for v in PAPER_TABLE2.values()}:
         fig.axes[0].axvspan(lo, hi, ymin=0, ymax=0.03, color="tab:gray", alpha=0.5)
     fig.axes[0].set_title("Table 2 layouts, 50 m zone (grey ticks: the paper's bands)")
+    fig.tight_layout()
     fig.savefig(FIG / "comfort_table2.png", dpi=120)
-    print("Table 2: layout | paper | band a_w > 0.315 | band a_w > 2 x median | peak "
-          "(speed, a_w, v_peak/s) | max We pitch")
-    for (label, ref, bands, rel, vpk, ypk, pitch), ((s, _), _) in zip(out, PAPER_TABLE2.items()):
+    print("Table 2: layout | paper | band a_w > 0.315 | band a_w > 2 x median | wheel-hop "
+          "peak (speed, a_w, v_peak/s) | max We pitch")
+    for (label, ref, bands, rel, vpk, ypk, pitch, _, _), ((s, _), _) in zip(
+            out, PAPER_TABLE2.items()):
         print(f"| {label} | {ref[0]}-{ref[1]} | {_bands_text(bands)} | {_bands_text(rel)} | "
               f"{vpk:.1f} km/h, {ypk:.3f} m/s^2, {vpk / s:.1f} km/h/m | {pitch:.3f} rad/s^2 |")
 
@@ -122,17 +147,20 @@ def presets_table():
         rows.append((f"round-top 3.7 m x 75 mm, {spacing:g} m apart, 3 humps", ds, None))
     fig, out = _table_rows(rows, ISO_THRESHOLD)
     fig.axes[0].set_title("Realistic layouts (passage through the group)")
+    fig.tight_layout()
     fig.savefig(FIG / "comfort_presets.png", dpi=120)
-    print("Presets: layout | band a_w > 0.315 | band a_w > 2 x median | peak | max We pitch")
-    for label, _, bands, rel, vpk, ypk, pitch in out:
-        print(f"| {label} | {_bands_text(bands)} | {_bands_text(rel)} | {vpk:.1f} km/h, "
-              f"{ypk:.3f} m/s^2 ({jaxhump.comfort_label(ypk)}) | {pitch:.3f} rad/s^2 |")
+    print("Presets: layout | band a_w > 0.315 | band a_w > 2 x median | max a_w (speed, ISO "
+          "label) | max We pitch")
+    for label, _, bands, rel, _, _, pitch, vmax, ymax in out:
+        print(f"| {label} | {_bands_text(bands)} | {_bands_text(rel)} | {ymax:.3f} m/s^2 at "
+              f"{vmax:.0f} km/h ({jaxhump.comfort_label(ymax)}) | {pitch:.3f} rad/s^2 |")
 
 
 if __name__ == "__main__":
     FIG.mkdir(parents=True, exist_ok=True)
     DATA.mkdir(parents=True, exist_ok=True)
-    what = sys.argv[1] if len(sys.argv) > 1 else "all"
+    names = [a for a in sys.argv[1:] if not a.startswith("--")]
+    what = names[0] if names else "all"
     if what in ("figs89", "all"):
         figs89()
     if what in ("table2", "all"):
