@@ -193,6 +193,11 @@ def simulate(
         (2001, 8)
     """
     check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    if not is_traced(speed_kmh) and np.ndim(speed_kmh) != 0:
+        raise ValueError(
+            f"speed_kmh must be one speed (a scalar), got shape {np.shape(speed_kmh)}; "
+            f"use jax.vmap over simulate for several speeds"
+        )
     check_real("t_end", t_end, unit="s")
     check_real("t0", t0, hi=float(t_end) if not is_traced(t_end) else None, hi_open=True, unit="s")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")

@@ -290,3 +290,24 @@ def test_rounded_road_is_smooth_in_layout():
     s1 = jnp.linspace(0.3, 0.7, 4001)
     dz = np.asarray(jax.vmap(jax.grad(z_of))(s1))
     assert np.max(np.abs(np.diff(dz))) < 0.05 * np.max(np.abs(dz))
+
+
+@pytest.mark.parametrize("rear_wheel", ["lag", "seed"])
+def test_corner_times_given_to_the_controller_cover_both_wheels(rear_wheel):
+    from jaxhump._simulate import _max_humps
+
+    road = jaxhump.HumpRoad(s1=0.4, s2=0.4, t_on=0.1, rear_wheel=rear_wheel)
+    # t1 such that a list that reaches only one wheelbase ahead would miss a hump.
+    L, v, t0, t1 = float(SEED.wheelbase), 60 / 3.6, 0.3, 1.524
+    n = _max_humps(v, t0, t1, 0.8, L)
+    got = np.asarray(road.kink_times(jnp.asarray(v), L, t0, t1, n))
+    got = got[np.isfinite(got)]
+    shift = L if rear_wheel == "lag" else -L
+    corners = (np.arange(200)[:, None] * 0.8 + np.array([0.0, 0.1, 0.3, 0.4])).ravel()
+    want = np.concatenate([0.1 + corners / v, 0.1 + (corners + shift) / v])
+    want = np.sort(want[(want >= t0) & (want <= t1)])
+    assert len(want) > 100
+    # Every corner of either wheel is listed, and nothing else (the zone's start edge
+    # coincides with the first hump's first corner).
+    assert np.max(np.min(np.abs(want[:, None] - got[None, :]), axis=1)) < 1e-12
+    assert np.max(np.min(np.abs(got[:, None] - want[None, :]), axis=1)) < 1e-12

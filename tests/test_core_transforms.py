@@ -135,6 +135,7 @@ SIM_CASES = [
     (dict(speed_kmh=0.0), r"speed_kmh = 0 km/h .*\(0, inf\)"),
     (dict(speed_kmh=float("nan")), r"speed_kmh = nan"),
     (dict(speed_kmh=float("inf")), r"speed_kmh = inf"),
+    (dict(speed_kmh=np.array([50.0, 60.0])), r"speed_kmh must be one speed .* shape \(2,\)"),
     (dict(x0="bogus"), r"x0 = 'bogus' is not one of 'equilibrium', 'seed'"),
     (dict(x0=np.zeros(7)), r"x0 must have shape \(8,\), got shape \(7,\)"),
     (dict(x0=np.r_[np.zeros(7), np.nan]), r"x0 = nan \(in an array of shape \(8,\)\)"),
