@@ -44,17 +44,17 @@ from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
 __all__ = [
-    "seat_acceleration",
-    "Passage",
-    "passage",
-    "vibration_amplitude",
-    "vibration_strength",
-    "comfort_vs_speed",
     "METRICS",
     "WINDOWS",
     "Band",
-    "vibration_bands",
+    "Passage",
+    "comfort_vs_speed",
+    "passage",
     "relative_threshold",
+    "seat_acceleration",
+    "vibration_amplitude",
+    "vibration_bands",
+    "vibration_strength",
 ]
 
 #: Metrics that `comfort_vs_speed` computes (name: unit, meaning).
@@ -135,7 +135,7 @@ def vibration_amplitude(x_b, dt: float, window: float = VA_WINDOW_S) -> Float[Ar
     check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
     check_real("window", window, lo=0.0, lo_open=True, unit="s")
     x = jnp.asarray(x_b, dtype=float)
-    m = max(int(round(window / dt)), 1)
+    m = max(round(window / dt), 1)
     dims = (1,) * (x.ndim - 1) + (m,)
     pads = [(0, 0)] * (x.ndim - 1) + [(m - 1, 0)]
     # Padding with zeros (not -inf) is the body at rest before the record.
@@ -282,7 +282,7 @@ def passage(
     v = float(speed_kmh) * KMH_TO_MS
     t_in, t_out = _zone_times(road, vehicle.wheelbase, v)
     t_end = float(t_out) + float(t_settle)
-    steps = int(math.ceil(t_end / dt_save))
+    steps = math.ceil(t_end / dt_save)
     ts = jnp.arange(steps + 1, dtype=float) * dt_save
     res = simulate(vehicle, road, speed_kmh, float(ts[-1]), ts=ts, **simulate_kwargs)
     return Passage(result=res, t_enter=jnp.maximum(t_in, 0.0), t_exit=t_out,
@@ -417,7 +417,7 @@ def comfort_vs_speed(
     v_ms = speeds * KMH_TO_MS
     _, t_out_slow = _zone_times(road, vehicle.wheelbase, float(v_ms.min()))
     t_end = float(t_out_slow) + float(t_settle)
-    steps = int(math.ceil(t_end / dt_save))
+    steps = math.ceil(t_end / dt_save)
     ts = jnp.arange(steps + 1, dtype=float) * dt_save
     t_end = float(ts[-1])
     if max_steps is None:

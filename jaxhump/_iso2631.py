@@ -38,6 +38,7 @@ to matter.)
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import jax.numpy as jnp
@@ -47,27 +48,28 @@ from jaxtyping import Array, Float
 from ._validation import check_real, is_traced
 
 __all__ = [
+    "COMFORT_SCALE",
     "WEIGHTINGS",
+    "comfort_label",
+    "crest_factor",
     "iso2631_response",
     "iso2631_weighting",
-    "rms",
-    "weighted_rms",
-    "running_rms",
     "mtvv",
+    "rms",
+    "running_rms",
     "vdv",
-    "crest_factor",
-    "comfort_label",
-    "COMFORT_SCALE",
+    "weighted_rms",
 ]
 
 #: Filter constants of the ISO 2631-1 / ISO 8041-1 weightings, Hz (Q dimensionless).
 #: A missing key means that stage is absent (its factor is 1).
 WEIGHTINGS: dict[str, dict[str, float]] = {
-    "Wk": dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, Q4=0.63, f5=2.37, Q5=0.91, f6=3.35, Q6=0.91),
-    "Wd": dict(f1=0.4, f2=100.0, f3=2.0, f4=2.0, Q4=0.63),
-    "We": dict(f1=0.4, f2=100.0, f3=1.0, f4=1.0, Q4=0.63),
-    "Wc": dict(f1=0.4, f2=100.0, f3=8.0, f4=8.0, Q4=0.63),
-    "Wj": dict(f1=0.4, f2=100.0, f5=3.75, Q5=0.91, f6=5.32, Q6=0.91),
+    "Wk": {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63,
+           "f5": 2.37, "Q5": 0.91, "f6": 3.35, "Q6": 0.91},
+    "Wd": {"f1": 0.4, "f2": 100.0, "f3": 2.0, "f4": 2.0, "Q4": 0.63},
+    "We": {"f1": 0.4, "f2": 100.0, "f3": 1.0, "f4": 1.0, "Q4": 0.63},
+    "Wc": {"f1": 0.4, "f2": 100.0, "f3": 8.0, "f4": 8.0, "Q4": 0.63},
+    "Wj": {"f1": 0.4, "f2": 100.0, "f5": 3.75, "Q5": 0.91, "f6": 5.32, "Q6": 0.91},
 }
 
 # Zero padding long enough for the weighting's impulse response to die out (see above), s.
@@ -158,7 +160,7 @@ def iso2631_weighting(signal, dt: float, weighting: str = "Wk") -> Float[Array, 
     _check_weighting(weighting)
     x = _as_signal(signal)
     n = x.shape[-1]
-    n_fft = 1 << (n + int(math.ceil(_TAIL_S / dt)) - 1).bit_length()
+    n_fft = 1 << (n + math.ceil(_TAIL_S / dt) - 1).bit_length()
     spectrum = jnp.fft.rfft(x, n=n_fft, axis=-1)
     h = iso2631_response(np.fft.rfftfreq(n_fft, d=dt), weighting)
     return jnp.fft.irfft(spectrum * h, n=n_fft, axis=-1)[..., :n]
@@ -259,7 +261,7 @@ def running_rms(signal, dt: float, tau: float = 1.0) -> Float[Array, "... n"]:
     dt = _check_dt(dt)
     check_real("tau", tau, lo=0.0, lo_open=True, unit="s")
     x = _as_signal(signal)
-    m = max(int(round(float(tau) / dt)), 1)
+    m = max(round(float(tau) / dt), 1)
     energy = jnp.cumsum(x * x, axis=-1) * dt
     pad = jnp.zeros(x.shape[:-1] + (m,), dtype=float)
     energy_lag = jnp.concatenate([pad, energy], axis=-1)[..., : x.shape[-1]]
@@ -360,7 +362,7 @@ COMFORT_SCALE = (
 
 def _label_edges(overlap: str) -> list[float]:
     edges = []
-    for (_, _, hi_prev), (_, lo, _) in zip(COMFORT_SCALE[:-1], COMFORT_SCALE[1:]):
+    for (_, _, hi_prev), (_, lo, _) in itertools.pairwise(COMFORT_SCALE):
         if overlap == "midpoint":
             edges.append(math.sqrt(lo * hi_prev) if lo < hi_prev else lo)
         elif overlap == "milder":

@@ -17,7 +17,7 @@ from __future__ import annotations
 from ._road import HumpRoad
 from ._validation import check_real
 
-__all__ = ["seed_humps", "round_top_humps", "flat_top_tables", "rumble_bars", "PRESETS"]
+__all__ = ["PRESETS", "flat_top_tables", "round_top_humps", "rumble_bars", "seed_humps"]
 
 
 def seed_humps(width: float = 1.0, duty: float = 0.5, n_humps: int | None = None,
@@ -35,7 +35,7 @@ def seed_humps(width: float = 1.0, duty: float = 0.5, n_humps: int | None = None
         >>> float(jaxhump.presets.seed_humps(0.8).s1)
         0.4
     """
-    kw = dict(h=0.02, A=0.0015, sigma=10.0, n_humps=n_humps)
+    kw = {"h": 0.02, "A": 0.0015, "sigma": 10.0, "n_humps": n_humps}
     kw.update(kwargs)
     return HumpRoad.from_width_duty(width, duty, **kw)
 
@@ -44,7 +44,7 @@ def _series(length, height, spacing, n_humps, what, **kwargs) -> HumpRoad:
     check_real(f"{what} length", length, lo=0.0, lo_open=True, unit="m")
     check_real(f"{what} height", height, lo=0.0, unit="m")
     check_real(f"{what} spacing", spacing, lo=float(length), lo_open=True, unit="m")
-    kw = dict(h=height, s1=length, s2=spacing - length, A=0.0, n_humps=n_humps)
+    kw = {"h": height, "s1": length, "s2": spacing - length, "A": 0.0, "n_humps": n_humps}
     kw.update(kwargs)
     return HumpRoad(**kw)
 

@@ -13,7 +13,7 @@ from jaxhump.cli import main
 
 VEHICLE = jaxhump.Vehicle()
 # One small scan setting shared by the scan test and the command-line test (one compile).
-SCAN = dict(n_humps=3, t_settle=0.5, dt_save=2e-3)
+SCAN = {"n_humps": 3, "t_settle": 0.5, "dt_save": 2e-3}
 SPEEDS = [40.0, 50.0]
 
 

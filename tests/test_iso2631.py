@@ -41,9 +41,9 @@ def test_response_magnitude_matches_standard_formula(weighting):
 
 
 def test_constants_as_tabulated():
-    assert WEIGHTINGS["Wk"] == dict(f1=0.4, f2=100.0, f3=12.5, f4=12.5, Q4=0.63,
-                                    f5=2.37, Q5=0.91, f6=3.35, Q6=0.91)
-    assert WEIGHTINGS["We"] == dict(f1=0.4, f2=100.0, f3=1.0, f4=1.0, Q4=0.63)
+    assert WEIGHTINGS["Wk"] == {"f1": 0.4, "f2": 100.0, "f3": 12.5, "f4": 12.5, "Q4": 0.63,
+                                "f5": 2.37, "Q5": 0.91, "f6": 3.35, "Q6": 0.91}
+    assert WEIGHTINGS["We"] == {"f1": 0.4, "f2": 100.0, "f3": 1.0, "f4": 1.0, "Q4": 0.63}
 
 
 # Weighting factors of ISO 2631-1 Table 3 (x 1000) at nominal frequencies, as printed.
