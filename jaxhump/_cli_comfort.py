@@ -19,8 +19,8 @@ def register(sub) -> None:
         help="ride comfort (ISO 2631) against speed through a hump zone; prints the bad bands",
         description="Drive through a finite hump zone from rest at each speed of a scan, "
         "compute ride-comfort metrics over a window, and report the speed bands where the "
-        "chosen metric exceeds a threshold. Writes comfort_vs_speed.csv, "
-        "comfort_vs_speed.png and bands.json to --out.",
+        "chosen metric exceeds a threshold. Writes comfort_vs_speed.csv and .nc (all "
+        "metrics), comfort_vs_speed.png and bands.json to --out.",
     )
     p.add_argument("--speeds", nargs=3, type=float, default=[10.0, 90.0, 1.0],
                    metavar=("FROM", "TO", "STEP"),
@@ -106,6 +106,7 @@ def run(args) -> int:
     ds.attrs.update(threshold=threshold, threshold_rule=how, layout=args.layout)
 
     ds.to_dataframe().to_csv(out / "comfort_vs_speed.csv")
+    ds.to_netcdf(out / "comfort_vs_speed.nc")
     from ._plot_comfort import plot_comfort_vs_speed
 
     unit = ds[args.metric].attrs["units"]
@@ -127,5 +128,5 @@ def run(args) -> int:
           f"{done[int(values.argmax())]:g} km/h, median {np.median(values):.4g} {unit}")
     print(f"threshold {threshold:.4g} {unit} ({how}): "
           + ("no band" if not bands else "; ".join(b.describe() for b in bands)))
-    print(f"wrote {out / 'comfort_vs_speed.csv'}, .png and {out / 'bands.json'}")
+    print(f"wrote {out / 'comfort_vs_speed'}.csv, .nc, .png and {out / 'bands.json'}")
     return 0

@@ -109,6 +109,11 @@ def test_cli_comfort_end_to_end(tmp_path, capsys, small_scan):
     assert summary["bands_kmh"] == [{"low": 40.0, "high": 50.0, "open_low": True,
                                      "open_high": True}]
     assert (out / "comfort_vs_speed.png").stat().st_size > 1000
+    import xarray as xr
+
+    with xr.open_dataset(out / "comfort_vs_speed.nc") as saved:
+        assert saved.attrs["threshold"] == 0.0 and saved.attrs["metric"] == "weighted_rms"
+        np.testing.assert_allclose(saved["vdv"].values, small_scan["vdv"].values, rtol=1e-12)
     csv = (out / "comfort_vs_speed.csv").read_text().splitlines()
     assert csv[0].startswith("speed_kmh,") and len(csv) == 3
     got = float(csv[1].split(",")[csv[0].split(",").index("weighted_rms")])
