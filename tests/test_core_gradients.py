@@ -4,23 +4,31 @@ The scalar is the mean squared body acceleration over the second half of a 1.5 s
 54 km/h; the parameters are the hump width `s1`, the gap `s2`, the height `h` and two
 vehicle parameters (front suspension tension damping `c_f2u`, stiffness `k_f2`).
 
-Settings under which `jax.grad` and finite differences agree (here to about 1e-4), for
-d J / d s1 of this kind of objective (measured at 54 km/h):
-- `smoothing > 0` (1e-3). With the exact damper switch the discrete solution is not smooth
-  in the parameters at the 1e-9 level (stages straddling a zero relative velocity, step
-  sizes that change with the parameter), so finite differences wander by ~0.5-1 % with
-  their step whatever the tolerance. The gradient itself is fine there: at smoothing=0 it
-  converges with rtol (0.010824, 0.010797, 0.010795 at rtol 1e-8, 1e-10, 1e-12 over a 2 s
-  run, and 0.010795 at smoothing=1e-4), so use smoothing to *check* gradients, not
-  necessarily to optimise. Note that smoothing=1e-3 is a slightly different model: it
-  moves this derivative by ~1 % (to 0.01067).
-- `corner_width > 0` (0.02 m): with the exact trapezoid the response depends on the
-  layout through kinks whose times move with `s1`, `s2`.
-- tight tolerances (rtol 1e-10, atol 1e-12): at rtol 1e-8 the gradient of the adaptive
-  solve (step sizes are frozen under differentiation) is off by ~0.3-0.4 %.
-- finite-difference steps of ~3e-5 relative: at 1e-3 relative the truncation error is
-  ~2 % (hump k moves by k * ds1, so J varies fast in s1); below ~1e-5 the solver's
-  noise (~1e-12 in J) takes over. Fixed RK4 steps need dt <= 1e-4 s (2e-4 s: 0.3 %).
+Which settings give reliable agreement, measured on d mean(body_acc**2) / d s1 over a
+2 s run at 54 km/h with corner_width 0.02 m and Dopri8 (atol = rtol / 100):
+
+    smoothing  rtol    jax.grad   central differences (step 1e-4, 3e-5, 1e-5 m)
+    0          1e-8    0.012811   0.012725  0.012719  0.012716
+    0          1e-10   0.012747
+    0          1e-12   0.012748
+    1e-5       1e-12   0.012749
+    1e-3       1e-8    0.012720
+    1e-3       1e-10   0.012685   0.012699  0.012685  0.012684
+
+- The gradient converges with the tolerance (step sizes are frozen under differentiation,
+  so what is differentiated is the discrete solution): at rtol 1e-8 it is ~0.5 % off; at
+  rtol 1e-10 it is good to ~1e-4, with the exact model too.
+- Finite differences are the unreliable side when smoothing = 0: every stage that lands
+  on either side of a damper's zero relative velocity (and every step-size decision)
+  makes the discrete solution non-smooth in the parameters, so they sit ~0.2 % low here,
+  and wander by ~0.5 % with their step at other settings, whatever the tolerance.
+- So: to *check* gradients use smoothing > 0 (1e-3), corner_width > 0 (with the exact
+  trapezoid the response depends on the layout through kinks that move with s1, s2),
+  rtol 1e-10 / atol 1e-12 and relative steps ~3e-5 (at 1e-3 the truncation error is
+  ~2 %: hump k moves by k * ds1; below ~1e-5 solver noise takes over). Agreement is
+  then ~1e-4. Smoothing 1e-3 is a slightly different model (this derivative moves by
+  0.5-1 %); for design work the exact model's gradient at rtol <= 1e-10 is accurate.
+- Fixed RK4 steps need dt <= 1e-4 s for 1e-5 agreement (2e-4 s: 0.3 %).
 """
 
 from __future__ import annotations
