@@ -95,6 +95,42 @@ def test_linear_limit_matches_matrix_exponential():
     assert np.max(np.abs(expected[:, 0])) > 5e-4
 
 
+def test_linear_limit_forced_by_the_roughness_sine_matches_matrix_exponential():
+    """Road = the sine alone; each wheel's input comes from its own harmonic generator.
+
+    The generator `(s, c)' = omega (c, -s)` gives `z = A s`, `z' = A omega c`; the rear
+    one is switched on when the rear wheel enters the zone, at t = L / v.
+    """
+    veh = linear_vehicle()
+    road = jaxhump.HumpRoad(h=0.0, A=0.0015, sigma=10.0)
+    v = 54.0 * jaxhump.KMH_TO_MS
+    omega = 2 * np.pi * 10.0 / 1.0 * v
+    p = {f.name: float(getattr(veh, f.name)) for f in dataclasses.fields(veh)}
+    M = np.zeros((12, 12))
+    M[:8, :8] = linear_system_matrix(veh)
+    gen = np.array([[0.0, omega], [-omega, 0.0]])
+    M[8:10, 8:10] = gen
+    M[10:12, 10:12] = gen
+    A_r = 0.0015
+    # Tire force on each wheel from the road: + (k z + c z') / m.
+    M[5, 8] = p["k_f1"] * A_r / p["m_f"]
+    M[5, 9] = p["c_f1u"] * A_r * omega / p["m_f"]
+    M[7, 10] = p["k_r1"] * A_r / p["m_r"]
+    M[7, 11] = p["c_r1u"] * A_r * omega / p["m_r"]
+    t_rear = float(veh.wheelbase) / v
+    z0 = np.zeros(12)
+    z0[9] = 1.0  # front generator: s = sin(omega t) = 0, c = 1 at t = 0
+    z_rear = scipy.linalg.expm(M * t_rear) @ z0
+    z_rear[11] = 1.0
+    expected = np.stack([
+        (scipy.linalg.expm(M * t) @ z0 if t < t_rear else
+         scipy.linalg.expm(M * (t - t_rear)) @ z_rear)[:8] for t in TS])
+    got = np.asarray(sim(veh, road, 54.0, x0="equilibrium").ys)
+    err = np.max(np.abs(got - expected), axis=0)
+    assert np.max(np.abs(expected[:, 0])) > 1e-6
+    assert np.all(err < 1e-5 * np.max(np.abs(expected), axis=0)), err
+
+
 def test_linear_limit_jacobian_is_the_hand_built_matrix():
     veh = linear_vehicle()
     args = jaxhump.ModelArgs(veh, FLAT, jnp.asarray(15.0))
