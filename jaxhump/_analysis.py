@@ -101,8 +101,9 @@ def poincare_points(
         >>> import numpy as np, jaxhump
         >>> ts = np.linspace(0.0, 10.0, 1001)
         >>> ys = np.stack([np.cos(2 * np.pi * ts), np.sin(2 * np.pi * ts)], axis=1)
-        >>> jaxhump.poincare_points(ts, ys, 1.0, t_transient=5.0).round(6).tolist()[:2]
-        [[1.0, 0.0], [1.0, -0.0]]
+        >>> pts = jaxhump.poincare_points(ts, ys, 1.0, t_transient=5.0)
+        >>> pts.shape, bool(abs(pts - [1.0, 0.0]).max() < 1e-9)
+        ((6, 2), True)
     """
     if is_traced(ts, ys):
         raise ValueError("poincare_points works on concrete arrays; save at the strobe times "

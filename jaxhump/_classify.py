@@ -1,15 +1,21 @@
 """Classification of a steady motion: periodic, quasi-periodic, chaotic or not settled.
 
-The decision, for the Poincare points `P` (`n_points` states, one per forcing period) of
-one response, in this order:
+The decision, for the Poincare points `P` (`n_points` states, one per forcing period, in
+time order) of one response, in this order:
 
 1. **Periodic with period p** (in forcing periods) when the second half of the points
-   repeats after `p` points: `|P[i + p] - P[i]| <= rtol * scale + atol` in every state
-   coordinate, for every `i` of the second half, with `p` the smallest such in
-   `1..max_period` (and at most a quarter of the points). `scale` is, per coordinate,
-   the larger of the peak-to-peak range and the r.m.s. value of the second half, so
-   `rtol` is relative to the size of the orbit. A transient that has died out within
-   the tolerance by the second half does not stop a periodic label.
+   repeats after `p` points: the points `P[i], P[i + p], P[i + 2p], ...` of every
+   residue class lie within `rtol * scale + atol` of each other (peak to peak) in every
+   state coordinate, with `p` the smallest such in `1..max_period` (and at most a
+   quarter of the points). A transient that has died out within the tolerance by the
+   second half does not stop a periodic label. If some shorter period misses by less
+   than a factor 3, the motion is "not settled" instead: a transient at the tolerance's
+   level can fit a long period by chance.
+   `scale` is per state coordinate, best the size of each state's oscillation (its
+   r.m.s. over the continuous response); by default the r.m.s. of the last quarter of
+   the points about the state's origin (for a scan, over all speeds), so that `rtol`
+   is relative to the orbit's size and hardly changed by a transient. A coordinate
+   whose Poincare value lies near 0 then gets a strict tolerance: give `scale`.
 2. **Not settled** (still transient) when the first and second halves of the points
    differ in their statistics: with each coordinate divided by its scale over all
    points, the change of the mean (r.m.s. over coordinates) or of the spread (r.m.s.
@@ -20,11 +26,19 @@ one response, in this order:
    that wanders (Lorenz's two lobes give drifts up to about 0.17 over 760 points), so
    use some hundreds of points; a largest Lyapunov exponent above its threshold (step 3)
    overrides this test, since a chaotic band's wandering is not a transient.
-3. Otherwise the points fill a set: **chaotic** or **quasi-periodic**.
-   - With Lyapunov exponents: chaotic when the largest exceeds
-     `max(lyapunov_floor, n_sigma * lyapunov_error)` (1/s), quasi-periodic otherwise.
-     (For a forced system a torus born in the dynamics has a zero largest exponent;
-     one imposed by a second, incommensurate forcing frequency has a negative one.)
+   When the points approach a period-p orbit (the residual of step 1 for that `p`
+   above 1 and halving or better from the third to the last quarter), the rate and
+   the number of periods still needed are reported (`approach_period`, `shrink_rate`,
+   `settling_periods`).
+3. Otherwise the points fill a set: **chaotic**, **quasi-periodic** or a transient.
+   - With Lyapunov exponents: chaotic when the largest exceeds the threshold
+     `max(lyapunov_floor, n_sigma * lyapunov_error)` (1/s), quasi-periodic when it is
+     within the threshold of 0. Below `-threshold`, the answer depends on the forcing:
+     under a single periodic forcing (`forcing="periodic"`, the hump road with an
+     integer `sigma`) a torus born in the dynamics has a zero largest exponent, so a
+     non-repeating motion that contracts is a transient onto a periodic orbit: "not
+     settled". Under a forcing with incommensurate frequencies
+     (`forcing="quasi-periodic"`) the torus the forcing imposes contracts: quasi-periodic.
    - Without them, the spectrum decides: a line spectrum (quasi-periodic) puts 90 %
      of its power into few frequency bins, a broadband one (chaotic) into many. The
      *spectral occupancy* is the fraction of the bins (0 Hz excluded) needed to hold
@@ -32,7 +46,8 @@ one response, in this order:
      one given (`spectrum = (freqs, psd)` of a continuous response), or else the
      periodogram (Hann window) of the Poincare sequence itself, where quasi-periodic
      motion shows lines at its rotation number and chaos a continuum. This test is
-     weaker than the Lyapunov one: give exponents where you can.
+     weaker than the Lyapunov one (a slowly decaying spiral also gives lines): give
+     exponents where you can.
 
 With a spectrum and the forcing frequency, the *commensurate fraction* (the share of
 power within two bins of the multiples of `forcing_frequency / max(period, 1)`) is
@@ -61,8 +76,16 @@ class MotionClass:
     Attributes:
         label: "periodic", "quasi-periodic", "chaotic" or "not settled".
         period: period in forcing periods for "periodic", 0 otherwise.
-        periodicity_residual: smallest over `p` of the largest repeat difference
-            `|P[i + p] - P[i]| / (rtol * scale + atol)` in the second half; <= 1 is periodic.
+        periodicity_residual: smallest over `p` of the largest spread of a residue class
+            mod `p`, over `rtol * scale + atol`, in the second half; <= 1 is periodic.
+        approach_period: for a motion converging onto a periodic orbit, its period: the
+            smallest `p` whose repeat residual is above tolerance and shrinks (by more
+            than half from the third to the last quarter of the points); the period for
+            "periodic"; 0 otherwise.
+        shrink_rate: the rate at which that residual shrinks, per forcing period (times
+            the forcing frequency it estimates the largest Lyapunov exponent), NaN if none.
+        settling_periods: forcing periods after the last point until that residual falls
+            below the tolerance, at that rate (NaN if none): how much longer to run.
         drift: change between the halves' statistics relative to the spread (step 2).
         lyapunov_max: the largest Lyapunov exponent given, 1/s (NaN if none).
         lyapunov_threshold: the exponent above which the motion counts as chaotic, 1/s.
@@ -76,6 +99,9 @@ class MotionClass:
     label: str
     period: int
     periodicity_residual: float
+    approach_period: int
+    shrink_rate: float
+    settling_periods: float
     drift: float
     lyapunov_max: float
     lyapunov_threshold: float
@@ -106,7 +132,10 @@ def _poincare_periodogram(points):
     return (np.abs(np.fft.rfft(z * w[None, :, None], axis=1)) ** 2).sum(axis=2)
 
 
-def _check_options(rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol):
+def _check_options(rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol,
+                   forcing):
+    if forcing not in ("periodic", "quasi-periodic"):
+        raise ValueError(f"forcing = {forcing!r} is not one of 'periodic', 'quasi-periodic'")
     check_real("rtol", rtol, lo=0.0, lo_open=True)
     check_real("atol", atol, lo=0.0)
     check_int("max_period", max_period, 1)
@@ -135,6 +164,19 @@ def _as_points(poincare, batched: bool) -> np.ndarray:
     return p
 
 
+def _as_scale(scale, points) -> np.ndarray | None:
+    if scale is None:
+        return None
+    s = np.asarray(scale, dtype=float)
+    if s.ndim > 1 or (s.ndim == 1 and s.shape[0] != points.shape[2]):
+        raise ValueError(
+            f"scale must be a scalar or have shape (n_state,) = ({points.shape[2]},), "
+            f"got shape {s.shape}"
+        )
+    check_real("scale", s, lo=0.0)
+    return s
+
+
 def _as_lyapunov(value, n_batch: int, name: str) -> np.ndarray | None:
     if value is None:
         return None
@@ -154,23 +196,58 @@ def _as_lyapunov(value, n_batch: int, name: str) -> np.ndarray | None:
     return lam
 
 
-def _classify(points, lyapunov, lyapunov_error, occupancy_given, opts):
+def _classify(points, lyapunov, lyapunov_error, occupancy_given, opts, scale=None):
     """Vectorised over the leading axis. Returns labels, periods and the diagnostics."""
-    rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol = opts
+    rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol, forcing = opts
     n_batch, n_points, _ = points.shape
     half = n_points // 2
     first, second = points[:, :half], points[:, half:]
     n_h = second.shape[1]
 
-    size = np.maximum(np.ptp(second, axis=1), np.sqrt((second**2).mean(axis=1)))
-    tol = rtol * size + atol
+    if scale is None:
+        # The orbit's size from its most settled stretch, the last quarter, so that the
+        # tolerance hardly depends on how much transient the window holds.
+        scale = np.sqrt((second[:, n_h // 2:] ** 2).mean(axis=1))
+    tol = rtol * np.broadcast_to(scale, (n_batch, points.shape[2])) + atol
     tol = np.where(tol > 0.0, tol, np.finfo(float).tiny)
     period = np.zeros(n_batch, dtype=int)
     residual = np.full(n_batch, np.inf)
+
+    def repeat_residual(part, p):
+        # The spread of every residue class i mod p, not just the step from i to i + p:
+        # a transient that turns nearly whole circles in p periods repeats from step to
+        # step, but its class still spreads over the whole stretch.
+        m = part.shape[1] // p
+        classes = part[:, part.shape[1] - m * p:].reshape(n_batch, m, p, -1)
+        return (np.ptp(classes, axis=1) / tol[:, None, :]).max(axis=(1, 2))
+
     for p in range(1, min(max_period, n_h // 2) + 1):
-        r = (np.abs(second[:, p:] - second[:, :-p]) / tol[:, None, :]).max(axis=(1, 2))
-        period = np.where((period == 0) & (r <= 1.0), p, period)
+        r = repeat_residual(second, p)
+        # A longer period is believed only when every shorter one misses clearly: a
+        # transient at the tolerance's level can happen to fit p = 5 or 11 a little
+        # better than p = 1.
+        borderline = (period == 0) & (r <= 1.0) & (residual <= 3.0)
+        period = np.where((period == 0) & (r <= 1.0) & ~borderline, p, period)
+        period = np.where(borderline, -1, period)
         residual = np.minimum(residual, r)
+    borderline = period < 0
+    period = np.maximum(period, 0)
+
+    # A transient dying onto a period-p orbit: the residual of the true p shrinks
+    # geometrically, that of a p the orbit does not repeat after stays put.
+    q = n_h // 2
+    third, last = second[:, :q], second[:, q:]
+    approach = np.where(period > 0, period, 0)
+    rate = np.full(n_batch, np.nan)
+    settling = np.full(n_batch, np.nan)
+    for p in range(1, min(max_period, q // 2) + 1):
+        r3, r4 = repeat_residual(third, p), repeat_residual(last, p)
+        new = (approach == 0) & (r3 > 1.0) & (r4 < 0.5 * r3)
+        approach = np.where(new, p, approach)
+        per_period = np.log(r3 / np.where(new, r4, 1.0)) / q
+        rate = np.where(new, per_period, rate)
+        left = np.log(np.maximum(r4, 1.0)) / np.where(new, per_period, 1.0) - last.shape[1]
+        settling = np.where(new, np.maximum(left, 0.0), settling)
 
     scale = np.maximum(np.ptp(points, axis=1), np.sqrt((points**2).mean(axis=1))) + atol
     scale = np.where(scale > 0.0, scale, 1.0)[:, None, :]
@@ -200,10 +277,26 @@ def _classify(points, lyapunov, lyapunov_error, occupancy_given, opts):
             labels[b] = "periodic"
             reasons[b] = (f"the second half of the points repeats every {period[b]} forcing "
                           f"period(s) within the tolerance (residual {residual[b]:.3g} <= 1)")
+        elif borderline[b]:
+            labels[b] = "not settled"
+            reasons[b] = (f"the points repeat within the tolerance only for a longer period "
+                          f"while shorter ones miss narrowly (residual {residual[b]:.3g}): a "
+                          f"transient at the tolerance's level")
         elif drift[b] > drift_tol and not (lyapunov is not None and lam_max[b] > lam_thr[b]):
             labels[b] = "not settled"
             reasons[b] = (f"the halves of the Poincare points differ (drift {drift[b]:.3g} > "
                           f"{drift_tol:g}): the motion is still transient")
+            if approach[b] > 0:
+                reasons[b] += (f"; it is approaching an orbit of period {approach[b]}, whose "
+                               f"repeat residual shrinks by {rate[b]:.3g} per forcing period "
+                               f"and reaches the tolerance about {settling[b]:.0f} forcing "
+                               f"periods after the last point")
+        elif lyapunov is not None and forcing == "periodic" and lam_max[b] < -lam_thr[b]:
+            labels[b] = "not settled"
+            reasons[b] = (f"not periodic, yet the largest Lyapunov exponent {lam_max[b]:.4g} 1/s "
+                          f"is below -{lam_thr[b]:.3g} 1/s: under one periodic forcing, a "
+                          f"contracting motion that does not repeat is still a transient onto "
+                          f"a periodic orbit")
         elif lyapunov is not None:
             chaotic = lam_max[b] > lam_thr[b]
             labels[b] = "chaotic" if chaotic else "quasi-periodic"
@@ -217,7 +310,8 @@ def _classify(points, lyapunov, lyapunov_error, occupancy_given, opts):
                           f"{'broadband' if chaotic else 'a line spectrum'} (occupancy "
                           f"{occupancy[b]:.3g} {'>' if chaotic else '<='} {occupancy_tol:g})")
     return labels, period, {
-        "periodicity_residual": residual, "drift": drift, "lyapunov_max": lam_max,
+        "periodicity_residual": residual, "approach_period": approach, "shrink_rate": rate,
+        "settling_periods": settling, "drift": drift, "lyapunov_max": lam_max,
         "lyapunov_threshold": lam_thr, "spectral_occupancy": np.asarray(occupancy, dtype=float),
         "reason": reasons,
     }
@@ -230,8 +324,10 @@ def classify_motion(
     lyapunov_error=None,
     spectrum=None,
     forcing_frequency: float | None = None,
+    forcing: str = "periodic",
     rtol: float = 1e-3,
     atol: float = 1e-12,
+    scale=None,
     max_period: int = 16,
     drift_tol: float = 0.2,
     lyapunov_floor: float = 0.01,
@@ -251,7 +347,11 @@ def classify_motion(
         lyapunov_error: their standard errors, 1/s, shape (k,) (`LyapunovResult.stderr`).
         spectrum: `(freqs_hz, psd)` of a continuous response, e.g. from `power_spectrum`.
         forcing_frequency: forcing frequency, Hz (`1 / T`), for the commensurate fraction.
-        rtol, atol: repeat tolerance, relative to the orbit's size and absolute (state units).
+        forcing: "periodic" (default: one forcing period, as the hump road) or
+            "quasi-periodic" (incommensurate forcing frequencies); see step 3.
+        rtol, atol: repeat tolerance, relative to `scale` and absolute (state units).
+        scale: size of each state coordinate, state units, shape (n_state,) or scalar;
+            default the r.m.s. of the last quarter of the points.
         max_period: largest period looked for, in forcing periods.
         drift_tol: largest change between the halves' statistics of a settled motion.
         lyapunov_floor: smallest exponent counted as positive, 1/s.
@@ -268,7 +368,7 @@ def classify_motion(
         >>> c.label, c.period
         ('periodic', 2)
     """
-    opts = (rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol)
+    opts = (rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol, forcing)
     _check_options(*opts)
     points = _as_points(poincare, batched=False)[None]
     lam = _as_lyapunov(lyapunov, 1, "lyapunov")
@@ -282,12 +382,15 @@ def classify_motion(
         occ = _occupancy(psd[None])
     if forcing_frequency is not None:
         check_real("forcing_frequency", forcing_frequency, lo=0.0, lo_open=True, unit="Hz")
-    labels, periods, diag = _classify(points, lam, lam_err, occ, opts)
+    labels, periods, diag = _classify(points, lam, lam_err, occ, opts, _as_scale(scale, points))
     if spectrum is not None and forcing_frequency is not None:
         commensurate = _commensurate(freqs, psd, float(forcing_frequency) / max(int(periods[0]), 1))
     return MotionClass(
         label=str(labels[0]), period=int(periods[0]),
-        periodicity_residual=float(diag["periodicity_residual"][0]), drift=float(diag["drift"][0]),
+        periodicity_residual=float(diag["periodicity_residual"][0]),
+        approach_period=int(diag["approach_period"][0]),
+        shrink_rate=float(diag["shrink_rate"][0]),
+        settling_periods=float(diag["settling_periods"][0]), drift=float(diag["drift"][0]),
         lyapunov_max=float(diag["lyapunov_max"][0]),
         lyapunov_threshold=float(diag["lyapunov_threshold"][0]),
         spectral_occupancy=float(diag["spectral_occupancy"][0]),
@@ -327,8 +430,10 @@ def classify_scan(
     lyapunov=None,
     *,
     lyapunov_error=None,
+    forcing: str = "periodic",
     rtol: float = 1e-3,
     atol: float = 1e-12,
+    scale=None,
     max_period: int = 16,
     drift_tol: float = 0.2,
     lyapunov_floor: float = 0.01,
@@ -342,11 +447,14 @@ def classify_scan(
         poincare: Poincare points, shape (n_speed, n_point, n_state).
         lyapunov: exponents, 1/s, shape (n_speed, k) or (n_speed,); optional.
         lyapunov_error: their standard errors, same shape; optional.
-        rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol: as in
-            `classify_motion`.
+        scale: size of each state coordinate, shape (n_state,); default the r.m.s. over
+            all speeds of the last quarter of the points, one tolerance for the scan.
+        forcing, rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol:
+            as in `classify_motion`.
         return_details: also return a dict of the diagnostic arrays over speed
-            (`periodicity_residual`, `drift`, `lyapunov_max`, `lyapunov_threshold`,
-            `spectral_occupancy`, `reason`).
+            (`periodicity_residual`, `approach_period`, `shrink_rate`, `settling_periods`,
+            `drift`,
+            `lyapunov_max`, `lyapunov_threshold`, `spectral_occupancy`, `reason`).
 
     Returns:
         `(labels, periods)`: numpy arrays of shape (n_speed,), str and int (periods in
@@ -359,14 +467,19 @@ def classify_scan(
         >>> labels.tolist(), periods.tolist()
         (['periodic', 'periodic'], [1, 2])
     """
-    opts = (rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol)
+    opts = (rtol, atol, max_period, drift_tol, lyapunov_floor, n_sigma, occupancy_tol, forcing)
     _check_options(*opts)
     points = _as_points(poincare, batched=True)
     lam = _as_lyapunov(lyapunov, points.shape[0], "lyapunov")
     lam_err = _as_lyapunov(lyapunov_error, points.shape[0], "lyapunov_error")
     if lam_err is not None and lam is None:
         raise ValueError("lyapunov_error was given without lyapunov")
-    labels, periods, diag = _classify(points, lam, lam_err, None, opts)
+    if scale is None:
+        # The last quarter, as for one motion, but over all speeds: one tolerance.
+        n = points.shape[1]
+        last = points[:, n // 2 + (n - n // 2) // 2:]
+        scale = np.sqrt((last**2).mean(axis=(0, 1)))
+    labels, periods, diag = _classify(points, lam, lam_err, None, opts, _as_scale(scale, points))
     labels = labels.astype(str)
     if return_details:
         return labels, periods, diag

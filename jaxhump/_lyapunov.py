@@ -40,11 +40,20 @@ class LyapunovResult(eqx.Module):
     Attributes:
         exponents: the first `k` exponents, 1/s, largest first, shape (k,).
         times: end time of each averaging interval (after the transient), s, (n,).
-        running: running estimate of the exponents at `times`, 1/s, (n, k); its last
-            row is `exponents`. A converged estimate has a flat tail.
+        running: running estimate of the exponents at `times`, 1/s, (n, k), each row
+            sorted largest first; its last row is `exponents`. A converged estimate has
+            a flat tail.
         stderr: standard error of each exponent from batch means (the averaging time cut
             into `n_batches` equal blocks), 1/s, (k,). It measures the fluctuation of
-            the finite-time estimate, not any solver error.
+            the finite-time estimate, not any solver error. It is pessimistic for a
+            complex pair of equal exponents, whose split between the two directions
+            oscillates while their sum converges.
+        change: the estimate's change over the second half of the averaging time,
+            `running[-1] - running[n // 2]`, 1/s, (k,): a second measure of convergence.
+        spread: the running estimate's range (max - min) over the second half of the
+            averaging time, 1/s, (k,): a third, which bounds the error of an estimate that
+            oscillates as it converges (a tangent vector turning in a lightly damped mode
+            of anisotropic units), where `stderr` overstates it.
         num_steps: accepted solver steps, in total.
     """
 
@@ -52,6 +61,8 @@ class LyapunovResult(eqx.Module):
     times: Float[Array, " n"]
     running: Float[Array, "n k"]
     stderr: Float[Array, " k"]
+    change: Float[Array, " k"]
+    spread: Float[Array, " k"]
     num_steps: Array
 
 
@@ -149,7 +160,12 @@ def _lyapunov_core(vector_field, y0, args, edges, cfg: _Config):
     times = edges[m + 1:]
     elapsed = times - edges[m]
     running = jnp.cumsum(logs, axis=0) / elapsed[:, None]
+    # Over a finite time the QR order can lag the true one (a complex pair's two equal
+    # exponents split either way): report them largest first, as the definition orders them.
+    order = jnp.argsort(-running[-1])
+    running = -jnp.sort(-running, axis=1)
     exponents = running[-1]
+    logs = logs[:, order]
     # Batch means: the averaging intervals cut into n_batches blocks of equal length
     # (the first few intervals are dropped when they do not divide evenly).
     nb = cfg.n_batches
@@ -158,7 +174,10 @@ def _lyapunov_core(vector_field, y0, args, edges, cfg: _Config):
     dts = jnp.diff(edges[m:])[logs.shape[0] - nb * per:].reshape(nb, per)
     means = blocks.sum(axis=1) / dts.sum(axis=1)[:, None]
     stderr = jnp.std(means, axis=0, ddof=1) / jnp.sqrt(nb)
-    return LyapunovResult(exponents, times, running, stderr, steps), ok, t_fail
+    tail = running[running.shape[0] // 2:]
+    change = exponents - tail[0]
+    spread = jnp.max(tail, axis=0) - jnp.min(tail, axis=0)
+    return LyapunovResult(exponents, times, running, stderr, change, spread, steps), ok, t_fail
 
 
 def lyapunov_spectrum(

@@ -70,9 +70,13 @@ def test_incommensurate_forcing_is_quasi_periodic(trajectories):
     c = jaxhump.classify_motion(pts)
     assert (c.label, c.period) == ("quasi-periodic", 0)
     assert c.spectral_occupancy < 0.05
-    # The exponents of a linear system are -zeta omega: negative, and not chaotic.
-    c = jaxhump.classify_motion(pts, lyapunov=[-0.2, -0.2], lyapunov_error=[0.01, 0.01])
+    # The exponents of a linear system are -zeta omega: negative. The torus the two
+    # forcings impose contracts, so it is quasi-periodic under quasi-periodic forcing...
+    lam = {"lyapunov": [-0.2, -0.2], "lyapunov_error": [0.01, 0.01]}
+    c = jaxhump.classify_motion(pts, forcing="quasi-periodic", **lam)
     assert c.label == "quasi-periodic"
+    # ... while under one periodic forcing a contracting non-repeating motion is a transient.
+    assert jaxhump.classify_motion(pts, **lam).label == "not settled"
     # The points lie on an ellipse (a linear image of the circle the second forcing turns).
     x, y = pts[:, 0], pts[:, 1]
     conic = np.stack([x * x, x * y, y * y, x, y], axis=1)
@@ -81,12 +85,26 @@ def test_incommensurate_forcing_is_quasi_periodic(trajectories):
 
 
 def test_slow_transient_is_not_settled(trajectories):
-    c = jaxhump.classify_motion(points(trajectories, "transient", t_transient=0.0))
+    pts = points(trajectories, "transient", t_transient=0.0)
+    c = jaxhump.classify_motion(pts)
     assert (c.label, c.period) == ("not settled", 0)
     assert c.drift > 0.2
-    # Long after (e^-9.7 of the initial amplitude, below rtol), the same motion is periodic.
-    late = points(trajectories, "transient", t_transient=(N_PERIODS - 100) * T)
-    assert jaxhump.classify_motion(late, rtol=1e-2).label == "periodic"
+    # On the first half of the record the classifier sees it approach a period-1 orbit,
+    # at the decay rate zeta omega T per forcing period, and says how much longer to run.
+    # (The tolerance is taken relative to each state's r.m.s. over the response: the
+    # Poincare velocity lies near 0, where the default scale would be very strict.)
+    scale = trajectories[1]["transient"][-50 * N_PER:].std(axis=0)
+    half = N_PERIODS // 2
+    c = jaxhump.classify_motion(pts[: half + 1], scale=scale)
+    assert (c.label, c.approach_period) == ("not settled", 1) and "approaching" in c.reason
+    assert c.shrink_rate == pytest.approx(0.002 * OMEGA * T, rel=0.1)
+    settle = half + c.settling_periods  # forcing periods from the start
+    assert half < settle < N_PERIODS - 50
+    # Check the prediction on the rest of the record: a window whose second half starts
+    # 10 % after the predicted time is periodic, one starting halfway there is not.
+    for t_half, expect in ((1.1 * settle, "periodic"), (0.5 * (half + settle), "not settled")):
+        start = int(np.ceil(2.0 * t_half - N_PERIODS))
+        assert jaxhump.classify_motion(pts[start:], scale=scale).label == expect
 
 
 def test_spectrum_lines_at_the_forcing(trajectories):
@@ -125,6 +143,25 @@ def test_classify_scan_matches_one_by_one(trajectories):
     assert labels.tolist() == ["periodic", "periodic", "chaotic", "not settled"]
     labels, _ = jaxhump.classify_scan(stack, lam, lyapunov_error=np.full((4, 1), 0.2))
     assert labels[2] == "quasi-periodic"  # 0.5 is not above 3 x 0.2
+    lam[2] = -0.7  # contracting: a transient under periodic forcing
+    labels, _ = jaxhump.classify_scan(stack, lam, lyapunov_error=np.full((4, 1), 0.2))
+    assert labels[2] == "not settled"
+    labels, _ = jaxhump.classify_scan(
+        stack, lam, lyapunov_error=np.full((4, 1), 0.2), forcing="quasi-periodic"
+    )
+    assert labels[2] == "quasi-periodic"
+
+
+def test_a_transient_at_the_tolerance_never_fits_a_long_period():
+    # A decaying spiral turning 0.55 of a circle per point (0.05 every 11 points): as its
+    # amplitude passes the tolerance it may read periodic with period 1 or not settled,
+    # never periodic with a longer period that it happens to fit a little better.
+    i = np.arange(400)
+    for a in np.geomspace(2e-4, 5e-3, 12):
+        spiral = a * 0.99**i * np.exp(2j * np.pi * 0.55 * i)
+        pts = np.stack([1.0 + spiral.real, 1.0 + spiral.imag], axis=1)
+        c = jaxhump.classify_motion(pts)
+        assert (c.label, c.period) in (("periodic", 1), ("not settled", 0))
 
 
 def test_synthetic_periods():
@@ -174,6 +211,12 @@ def test_bad_arguments():
         jaxhump.classify_motion(good, lyapunov_error=[0.1])
     with pytest.raises(ValueError, match="spectrum"):
         jaxhump.classify_motion(good, spectrum=np.ones(4))
+    with pytest.raises(ValueError, match="scale"):
+        jaxhump.classify_motion(good, scale=[1.0, 2.0, 3.0])
+    with pytest.raises(ValueError, match="scale"):
+        jaxhump.classify_motion(good, scale=[1.0, -2.0])
+    with pytest.raises(ValueError, match="forcing = 'chaotic'"):
+        jaxhump.classify_motion(good, forcing="chaotic")
     with pytest.raises(ValueError, match="forcing_frequency"):
         jaxhump.classify_motion(good, forcing_frequency=-1.0)
     with pytest.raises(ValueError, match="speeds_kmh"):
