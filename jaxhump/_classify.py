@@ -244,7 +244,7 @@ def _classify(points, lyapunov, lyapunov_error, occupancy_given, opts, scale=Non
         r3, r4 = repeat_residual(third, p), repeat_residual(last, p)
         new = (approach == 0) & (r3 > 1.0) & (r4 < 0.5 * r3)
         approach = np.where(new, p, approach)
-        per_period = np.log(r3 / np.where(new, r4, 1.0)) / q
+        per_period = np.log(np.where(new, r3, 1.0) / np.where(new, np.maximum(r4, 1e-300), 1.0)) / q
         rate = np.where(new, per_period, rate)
         left = np.log(np.maximum(r4, 1.0)) / np.where(new, per_period, 1.0) - last.shape[1]
         settling = np.where(new, np.maximum(left, 0.0), settling)
