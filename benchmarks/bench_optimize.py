@@ -2,18 +2,23 @@
 
 Prints, in one run on the demo's problem (seed vehicle, 6 legal + 3 above-limit speeds,
 2 start phases, 1.5 s windows at dt = 1 ms):
-- one objective evaluation (baseline) and one reverse-mode gradient, and their ratio
-  (target: at most 4x);
+- one objective evaluation (baseline) and one gradient, forward mode (the default) and
+  reverse mode (diffrax's checkpointed adjoint), and their ratios (target: at most 4x);
 - central finite differences over the design variables (2 n_vars evaluations) as the
   gradient's other baseline;
 - peak memory of the compiled gradient and of the evaluation (XLA's memory analysis);
-- a whole search (3 starts x 10 Adam steps) beside the same number of plain evaluations.
+- a whole search (3 starts x 10 Adam steps) beside the same number of batched gradients
+  (the search's own overhead) and of batched plain evaluations.
+
+On a shared machine the timings move with the load; the functions compared are timed
+interleaved, best of several runs, so the ratios are fair even when the totals are not.
 
 Run: `.venv/bin/python benchmarks/bench_optimize.py`
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 
 import jax
@@ -24,14 +29,18 @@ import jaxhump
 import optimize
 
 
-def _best_of(fn, repeat=5):
-    fn()  # compile and warm up
-    times = []
+def _best_of(fns, repeat=7):
+    """Best wall time of each function, measured interleaved so that load from other
+    processes on the machine hits all of them alike."""
+    for fn in fns:
+        jax.block_until_ready(fn())  # compile and warm up
+    times = [[] for _ in fns]
     for _ in range(repeat):
-        t = time.perf_counter()
-        jax.block_until_ready(fn())
-        times.append(time.perf_counter() - t)
-    return min(times)
+        for fn, ts in zip(fns, times):
+            t = time.perf_counter()
+            jax.block_until_ready(fn())
+            ts.append(time.perf_counter() - t)
+    return [min(ts) for ts in times]
 
 
 def _peak_mb(jitted, *args):
@@ -47,9 +56,11 @@ def main():
         above_weight=1.0, n_speeds=6, n_above=3, n_phases=2,
     )
     obj = optimize.Objective(problem)
+    obj_rev = optimize.Objective(dataclasses.replace(problem, gradient="reverse"))
     x = jnp.asarray([2.5, 0.25])
     value = jax.jit(lambda x: obj.value(x)[0])
     grad = jax.jit(lambda x: obj.value_and_grad_x(x)[1])
+    grad_rev = jax.jit(lambda x: obj_rev.value_and_grad_x(x)[1])
 
     def central_fd():
         h = 1e-5
@@ -59,21 +70,25 @@ def main():
             out.append((value(x + e) - value(x - e)) / (2 * h))
         return jnp.stack(out)
 
-    t_eval = _best_of(lambda: value(x))
-    t_grad = _best_of(lambda: grad(x))
-    t_fd = _best_of(central_fd)
+    t_eval, t_grad, t_rev, t_fd = _best_of(
+        [lambda: value(x), lambda: grad(x), lambda: grad_rev(x), central_fd])
     g, g_fd = np.asarray(grad(x)), np.asarray(central_fd())
+    g_rev = np.asarray(grad_rev(x))
     n_samples = len(problem.vehicles) * (problem.n_speeds + problem.n_above) * problem.n_phases
     print(f"problem: {n_samples} solves of {problem.window[1]:g} s at dt = {problem.dt:g} s")
     print(f"objective evaluation        {1e3 * t_eval:8.1f} ms   (baseline)")
-    print(f"reverse-mode gradient       {1e3 * t_grad:8.1f} ms   = {t_grad / t_eval:.2f}x one "
-          f"evaluation (target <= 4x)")
+    print(f"gradient, forward mode      {1e3 * t_grad:8.1f} ms   = {t_grad / t_eval:.2f}x one "
+          f"evaluation (target <= 4x; the default)")
+    print(f"gradient, reverse mode      {1e3 * t_rev:8.1f} ms   = {t_rev / t_eval:.2f}x one "
+          f"evaluation (checkpointed adjoint)")
     print(f"central differences (2x{x.shape[0]})  {1e3 * t_fd:8.1f} ms   = "
           f"{t_fd / t_eval:.2f}x one evaluation")
     print(f"gradient vs central differences: max relative difference "
-          f"{np.max(np.abs(g - g_fd) / np.abs(g_fd)):.1e}")
+          f"{np.max(np.abs(g - g_fd) / np.abs(g_fd)):.1e} (forward), "
+          f"{np.max(np.abs(g_rev - g_fd) / np.abs(g_fd)):.1e} (reverse)")
     print(f"peak memory (XLA memory analysis): evaluation {_peak_mb(value, x):.1f} MiB, "
-          f"gradient {_peak_mb(grad, x):.1f} MiB")
+          f"forward gradient {_peak_mb(grad, x):.1f} MiB, reverse gradient "
+          f"{_peak_mb(grad_rev, x):.1f} MiB")
 
     starts, steps = 3, 10
     optimize.search(problem, starts=starts, steps=1, objective=obj, progress=False)  # compile
@@ -82,10 +97,12 @@ def main():
     t_search = time.perf_counter() - t
     xs = jnp.tile(x, (starts, 1))
     many = jax.jit(jax.vmap(lambda x: obj.value(x)[0]))
-    t_many = _best_of(lambda: many(xs), repeat=2) * (steps + 1)
-    print(f"search {starts} starts x {steps} steps  {t_search:8.2f} s    beside "
-          f"{steps + 1} batched evaluations of {starts} designs {t_many:.2f} s "
-          f"(= {t_search / t_many:.2f}x)")
+    many_grad = jax.jit(jax.vmap(lambda x: obj.value_and_grad_x(x)[1]))
+    t_many, t_many_grad = _best_of([lambda: many(xs), lambda: many_grad(xs)], repeat=2)
+    n = steps + 1
+    print(f"search {starts} starts x {steps} steps  {t_search:8.2f} s    beside {n} batched "
+          f"gradients of {starts} designs {n * t_many_grad:.2f} s and {n} batched evaluations "
+          f"{n * t_many:.2f} s")
 
 
 if __name__ == "__main__":

@@ -13,7 +13,7 @@ import numpy as np
 from ._objective import Objective
 from ._problem import REPORT_KEYS, DesignProblem
 from ._search import SearchResult, search
-from ._verify import Verification, verify
+from ._verify import Verification, largest_lyapunov, verify
 
 __all__ = ["DesignReport", "design", "objective_map"]
 
@@ -55,17 +55,24 @@ def _layout_json(problem, x) -> dict:
     return out
 
 
-def _merit(problem, evaluation, grad, ver: Verification) -> dict:
-    return dict(
-        objective=evaluation["objective"],
-        comfort_legal=evaluation["comfort"],
-        discomfort_above_limit=evaluation["above"],
-        gradient=[float(g) for g in grad["grad"]],
-        gradient_noise_ratio=grad["noise_ratio"],
-        gradient_reliable=bool(grad["noise_ratio"] < 0.5),
-        per_speed_gradient_spread=[[float(v) for v in row] for row in grad["grad_spread"]],
-        verification=ver.to_json() | {"verdict": ver.summary(problem)},
-    )
+def _merit(problem, evaluation, grad, ver: Verification, lyap) -> dict:
+    speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
+    if lyap is None:
+        lyap = np.full(len(speeds), np.nan)
+    chaotic = [float(v) for v, lam in zip(speeds, lyap) if lam > 0.0]
+    return {
+        "objective": evaluation["objective"],
+        "comfort_legal": evaluation["comfort"],
+        "discomfort_above_limit": evaluation["above"],
+        "gradient": [float(g) for g in grad["grad"]],
+        "gradient_noise_ratio": grad["noise_ratio"],
+        "gradient_reliable": bool(grad["noise_ratio"] < 0.5 and not chaotic),
+        "objective_speeds_kmh": [float(v) for v in speeds],
+        "largest_lyapunov_per_speed": [float(lam) for lam in lyap],
+        "chaotic_speeds_kmh": chaotic,
+        "per_speed_gradient_spread": [[float(v) for v in row] for row in grad["grad_spread"]],
+        "verification": ver.to_json() | {"verdict": ver.summary(problem)},
+    }
 
 
 def _problem_json(problem: DesignProblem) -> dict:
@@ -88,13 +95,15 @@ def _problem_json(problem: DesignProblem) -> dict:
 
 def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
            learning_rate: float = 0.15, seed: int = 0, step_kmh: float = 0.5,
-           map_size: tuple[int, int] = (9, 7), progress: bool = True) -> DesignReport:
+           map_size: tuple[int, int] = (9, 7), lyapunov: bool = True,
+           progress: bool = True) -> DesignReport:
     """Search, verify, plot and report one design problem into `out_dir`.
 
     Writes `design.json` (initial and optimised layout with keys `width_m`, `duty`, ...,
-    their figures of merit, the verification bands and a plain verdict on the legal
-    range), `history.npz` (every step of every start), `metric_vs_speed.png` and
-    `search_path.png`.
+    their figures of merit, gradient reliability (noise ratio over phases, largest
+    Lyapunov exponent at each objective speed), the verification bands and a plain
+    verdict on the legal range), `history.npz` (every step of every start), `metric_vs_speed.png` and
+    `search_path.png`. `lyapunov=False` skips the Lyapunov exponents (reported as NaN).
 
     Example:
         >>> import optimize
@@ -117,19 +126,26 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     after = verify(problem, x1, step_kmh=step_kmh, progress=progress,
                    desc="verify optimised layout")
     W, D, J = objective_map(obj, x1, *map_size)
-    summary = dict(
-        initial=dict(layout=_layout_json(problem, x0),
-                     **_merit(problem, obj.evaluate(x0), obj.gradient(x0), before)),
-        optimised=dict(layout=_layout_json(problem, x1),
-                       **_merit(problem, obj.evaluate(x1), obj.gradient(x1), after)),
-        search=dict(starts=int(result.history["x"].shape[1]), steps=int(steps),
-                    learning_rate=learning_rate, best_start=result.best_start,
-                    best_step=result.best_step, interrupted=result.interrupted,
-                    rejected_steps=int((~result.history["accepted"]).sum())),
-        legal_range_free_after=bool(after.legal_free),
-        verdict=after.summary(problem),
-        problem=_problem_json(problem),
-    )
+    speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
+
+    def lyap(x):
+        return largest_lyapunov(problem, x, speeds) if lyapunov else None
+
+    summary = {
+        "initial": dict(layout=_layout_json(problem, x0),
+                     **_merit(problem, obj.evaluate(x0), obj.gradient(x0), before,
+                              lyap(x0))),
+        "optimised": dict(layout=_layout_json(problem, x1),
+                       **_merit(problem, obj.evaluate(x1), obj.gradient(x1), after,
+                                lyap(x1))),
+        "search": {"starts": int(result.history["x"].shape[1]), "steps": int(steps),
+                    "learning_rate": learning_rate, "best_start": result.best_start,
+                    "best_step": result.best_step, "interrupted": result.interrupted,
+                    "rejected_steps": int((~result.history["accepted"]).sum())},
+        "legal_range_free_after": bool(after.legal_free),
+        "verdict": after.summary(problem),
+        "problem": _problem_json(problem),
+    }
     (out / "design.json").write_text(json.dumps(summary, indent=2))
     files = [out / "design.json", out / "history.npz"]
     fig = plot_metric_vs_speed(problem, before, after, x0, x1)

@@ -8,10 +8,13 @@ lightly damped and the motion can be chaotic); averaging over start phases and s
 smooths what remains.
 
 The objective's solve is the smoothed model (rounded hump corners, tanh damper switch)
-with fixed RK4 steps: its step grid does not move with the design, so reverse-mode
-gradients (diffrax's checkpointed adjoint) are the exact derivative of the discrete
-objective and agree with finite differences. The verification (`optimize.verify`) then
-uses the exact model with adaptive steps.
+with fixed RK4 steps: its step grid does not move with the design, so the gradient is the
+exact derivative of the discrete objective and agrees with finite differences (an
+adaptive controller's step choices would make the objective jump under tiny changes of
+the layout). The gradient is forward mode (diffrax's `ForwardMode`, one tangent per
+design variable: with two or three variables this costs less than a reverse pass) or, on
+request, reverse mode through diffrax's checkpointed adjoint. The verification
+(`optimize.verify`) then uses the exact model with adaptive steps.
 """
 
 from __future__ import annotations
@@ -22,43 +25,54 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxhump
-from jaxhump._simulate import _Config, solve
 from jaxhump._validation import KMH_TO_MS
 
 from ._problem import DesignProblem, from_box, stack_vehicles, to_box
 
 __all__ = ["Objective"]
 
+_EXTRA = 2
+
 
 def _metric_fn(problem: DesignProblem):
     """The comfort metric of one sample: `(x, vehicle, speed_ms, phase) -> (m, ok)`."""
     t_a, t_b = problem.window
     dt = float(problem.dt)
-    n_skip = int(round(t_a / dt))
-    n_save = int(np.floor((t_b - t_a) / dt + 1e-9)) + 1
-    ts = jnp.asarray(dt * (n_skip + np.arange(n_save)))
-    n_steps = int(np.ceil(float(ts[-1]) / dt)) + 16
-    # One checkpoint per step: the state is small (8 numbers), so storing every step costs
-    # little memory and spares the backward pass any recomputation.
-    cfg = _Config(
-        solver=jaxhump.RK4(), rtol=1e-8, atol=1e-10, dt=dt, max_steps=n_steps, max_humps=0,
-        smoothing=float(problem.smoothing),
-        adjoint=diffrax.RecursiveCheckpointAdjoint(checkpoints=n_steps),
-    )
+    n_steps = round(t_b / dt)
+    t_end = n_steps * dt
+    if problem.gradient == "forward":
+        adjoint = diffrax.ForwardMode()
+    else:
+        # One checkpoint per step: the state is small (8 numbers), so storing every step
+        # costs little memory and spares the backward pass any recomputation.
+        adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=n_steps + 2)
     metric = problem.metric
+    smoothing = float(problem.smoothing)
 
     def sample(x, vehicle, speed_ms, phase):
         t_on = problem.t_on + phase * x[0] / speed_ms
         road = problem.road_for(x, t_on)
-        ys, result, _ = solve(vehicle, road, speed_ms, jnp.zeros(8), 0.0, ts, cfg)
         args = jaxhump.ModelArgs(vehicle=vehicle, road=road, speed=speed_ms,
-                                 smoothing=cfg.smoothing)
+                                 smoothing=smoothing)
+        # Every fixed step is kept (no interpolation to save times, which would cost a
+        # search per step); the metric's window then selects the steps inside it.
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(jaxhump.vector_field), jaxhump.RK4(), 0.0, t_end, dt,
+            jnp.zeros(8), args, saveat=diffrax.SaveAt(steps=True),
+            stepsize_controller=diffrax.ConstantStepSize(), adjoint=adjoint,
+            max_steps=n_steps + _EXTRA, throw=False,
+        )
+        filled = jnp.isfinite(sol.ts)
+        ts = jnp.where(filled, sol.ts, 0.0)
+        ys = jnp.where(filled[:, None], sol.ys, 0.0)
         acc = jax.vmap(jaxhump.vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
+        acc = jnp.where(filled, acc, 0.0)
+        window = filled & (ts >= t_a - 0.5 * dt)
         if metric == "rms":
-            m = jaxhump.rms(acc)
+            m = jaxhump.rms(acc, where=window)
         else:
-            m = jaxhump.weighted_rms(acc, dt, weighting=metric)
-        ok = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+            m = jaxhump.weighted_rms(acc, dt, weighting=metric, where=window)
+        ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
         return m, ok
 
     return sample
@@ -117,12 +131,21 @@ class Objective:
             gradients (..., n_vars) (None without `with_grad`); solver success flags.
         """
         fn = self._metric
-        if with_grad:
+        if with_grad and self.problem.gradient == "forward":
+            def fn(x, *rest, _f=fn):
+                m, ok = _f(x, *rest)
+                return m, (m, ok)
+
+            fn = jax.jacfwd(fn, has_aux=True)
+        elif with_grad:
             fn = jax.value_and_grad(fn, has_aux=True)
         over_phase = jax.vmap(fn, in_axes=(None, None, None, 0))
         over_speed = jax.vmap(over_phase, in_axes=(None, None, 0, None))
         over_fleet = jax.vmap(over_speed, in_axes=(None, 0, None, None))
         out = over_fleet(x, self.fleet, self.speeds_ms, self.phases)
+        if with_grad and self.problem.gradient == "forward":
+            g, (m, ok) = out
+            return m, g, ok
         if with_grad:
             (m, ok), g = out
             return m, g, ok
@@ -138,7 +161,7 @@ class Objective:
         m, _, ok = self.samples(x, with_grad=False)
         r = jnp.mean(m, axis=(0, 2))
         J, (comfort, above) = self._agg(*self._split(r))
-        return J, dict(comfort=comfort, above=above, per_speed=r, ok=jnp.all(ok))
+        return J, {"comfort": comfort, "above": above, "per_speed": r, "ok": jnp.all(ok)}
 
     def value_and_grad_x(self, x):
         """`(J, dJ/dx, aux)` at design vector `x` (traceable).
@@ -160,8 +183,8 @@ class Objective:
         dJ_dx = dJ_dr @ g_speed
         stderr = jnp.sqrt(jnp.sum((dJ_dr[:, None] * g_spread) ** 2, axis=0) / max(n_rep, 1))
         noise = jnp.linalg.norm(stderr) / (jnp.linalg.norm(dJ_dx) + 1e-30)
-        aux = dict(comfort=comfort, above=above, per_speed=r, grad_per_speed=g_speed,
-                   grad_spread=g_spread, noise_ratio=noise, ok=jnp.all(ok))
+        aux = {"comfort": comfort, "above": above, "per_speed": r, "grad_per_speed": g_speed,
+                   "grad_spread": g_spread, "noise_ratio": noise, "ok": jnp.all(ok)}
         return J, dJ_dx, aux
 
     def value_and_grad(self, u):
@@ -204,8 +227,8 @@ def _report(obj: Objective, J, aux) -> dict:
             f"try a smaller dt (now {p.dt:g} s)"
         )
     r = np.asarray(aux["per_speed"])
-    return dict(
-        objective=float(J), comfort=float(aux["comfort"]), above=float(aux["above"]),
-        legal_speeds=p.legal_speeds, legal_metric=r[: p.n_speeds],
-        above_speeds=p.above_speeds, above_metric=r[p.n_speeds:],
-    )
+    return {
+        "objective": float(J), "comfort": float(aux["comfort"]), "above": float(aux["above"]),
+        "legal_speeds": p.legal_speeds, "legal_metric": r[: p.n_speeds],
+        "above_speeds": p.above_speeds, "above_metric": r[p.n_speeds:],
+    }

@@ -18,7 +18,7 @@ import numpy as np
 import jaxhump
 from jaxhump._validation import check_real
 
-__all__ = ["DesignProblem", "VARIABLES", "to_box", "from_box"]
+__all__ = ["VARIABLES", "DesignProblem", "from_box", "to_box"]
 
 #: Design variables and their units: the hump period length `s = s1 + s2` (m), the duty
 #: ratio `delta = s1 / s` and the hump height `h` (m).
@@ -85,6 +85,13 @@ class DesignProblem:
         smoothing: smoothing width of the damper switch in the objective, m/s.
         corner_width: rounding of the trapezoid's corners in the objective, m.
         band_threshold: level above which the metric counts as "bad vibration", m/s^2.
+        gradient: "forward" (default: forward-mode through the solve, diffrax's
+            `ForwardMode`, one tangent per design variable; cheapest for the two or three
+            variables here) or "reverse" (diffrax's checkpointed adjoint,
+            `RecursiveCheckpointAdjoint`; its cost does not grow with the variables).
+            Caution: batched over speeds and phases, the reverse gradient has been seen to
+            differ from central differences by about 1 % at some designs while each
+            sample alone agrees (see tests/test_optimize.py); forward mode agrees.
     """
 
     v_min: float = 30.0
@@ -110,6 +117,7 @@ class DesignProblem:
     smoothing: float = 0.05
     corner_width: float = 0.03
     band_threshold: float = 0.315
+    gradient: str = "forward"
 
     def __post_init__(self):
         check_real("v_min", self.v_min, lo=0.0, lo_open=True, unit="km/h")
@@ -128,6 +136,8 @@ class DesignProblem:
             object.__setattr__(self, "height_bounds", hb)
         if self.metric not in _METRICS:
             raise ValueError(f"metric = {self.metric!r} is not one of {_METRICS}")
+        if self.gradient not in ("forward", "reverse"):
+            raise ValueError(f"gradient = {self.gradient!r} is not one of ('forward', 'reverse')")
         if self.aggregate not in _AGGREGATES:
             raise ValueError(f"aggregate = {self.aggregate!r} is not one of {_AGGREGATES}")
         check_real("softmax_scale", self.softmax_scale, lo=0.0, lo_open=True, unit="m/s^2")
@@ -159,10 +169,10 @@ class DesignProblem:
         check_real("band_threshold", self.band_threshold, lo=0.0, lo_open=True, unit="m/s^2")
         vehicles = tuple(self.vehicles)
         if not vehicles or not all(isinstance(v, jaxhump.Vehicle) for v in vehicles):
-            raise ValueError("vehicles must be a non-empty sequence of jaxhump.Vehicle")
+            raise TypeError("vehicles must be a non-empty sequence of jaxhump.Vehicle")
         object.__setattr__(self, "vehicles", vehicles)
         if not isinstance(self.road, jaxhump.HumpRoad):
-            raise ValueError(f"road must be a jaxhump.HumpRoad, got {type(self.road).__name__}")
+            raise TypeError(f"road must be a jaxhump.HumpRoad, got {type(self.road).__name__}")
         # The objective rounds corners over corner_width; it must fit in the narrowest hump
         # and gap the bounds allow, or the rounded trapezoid would overlap itself.
         narrowest = min(w[0] * d[0] / 4.0, w[0] * (1.0 - d[1]))

@@ -86,8 +86,8 @@ def _step_fn(obj: Objective, opt: optax.GradientTransformation):
         # A non-finite value or gradient never reaches the design: the step is rejected.
         u_new = jnp.where(good, u_new, u)
         new_state = jax.tree.map(lambda a, b: jnp.where(good, a, b), new_state, state)
-        rec = dict(x=aux["x"], objective=J, comfort=aux["comfort"], above=aux["above"],
-                   noise_ratio=aux["noise_ratio"], grad_x=aux["grad_x"], accepted=good)
+        rec = {"x": aux["x"], "objective": J, "comfort": aux["comfort"], "above": aux["above"],
+                   "noise_ratio": aux["noise_ratio"], "grad_x": aux["grad_x"], "accepted": good}
         return u_new, new_state, rec
 
     return jax.jit(jax.vmap(step))

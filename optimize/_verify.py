@@ -24,7 +24,7 @@ from jaxhump._validation import KMH_TO_MS, check_real
 
 from ._problem import DesignProblem, stack_vehicles
 
-__all__ = ["Verification", "verify", "scan_metric"]
+__all__ = ["Verification", "largest_lyapunov", "scan_metric", "verify"]
 
 
 @dataclasses.dataclass
@@ -62,16 +62,16 @@ class Verification:
         return verdict
 
     def to_json(self) -> dict:
-        return dict(
-            speeds_kmh=[float(v) for v in self.speeds_kmh],
-            metric=[float(m) for m in self.metric],
-            bands_kmh=[[float(lo), float(hi)] for lo, hi in self.bands],
-            legal_bands_kmh=[[float(lo), float(hi)] for lo, hi in self.legal_bands],
-            legal_range_free=bool(self.legal_free),
-            worst_legal=float(self.worst_legal),
-            above_limit_mean=float(self.above_limit),
-            worst_above=float(self.worst_above),
-        )
+        return {
+            "speeds_kmh": [float(v) for v in self.speeds_kmh],
+            "metric": [float(m) for m in self.metric],
+            "bands_kmh": [[float(lo), float(hi)] for lo, hi in self.bands],
+            "legal_bands_kmh": [[float(lo), float(hi)] for lo, hi in self.legal_bands],
+            "legal_range_free": bool(self.legal_free),
+            "worst_legal": float(self.worst_legal),
+            "above_limit_mean": float(self.above_limit),
+            "worst_above": float(self.worst_above),
+        }
 
 
 _SCANS: dict = {}
@@ -83,7 +83,7 @@ def _scan_fn(problem: DesignProblem):
         return _SCANS[problem]
     t_a, t_b = problem.window
     dt = float(problem.dt)
-    n_skip = int(round(t_a / dt))
+    n_skip = round(t_a / dt)
     n_save = int(np.floor((t_b - t_a) / dt + 1e-9)) + 1
     ts = jnp.asarray(dt * (n_skip + np.arange(n_save)))
     metric = problem.metric
@@ -209,3 +209,39 @@ def verify(problem: DesignProblem, x, *, speeds_kmh=None, step_kmh: float = 0.5,
         above_limit=float(metric[above].mean()) if above.any() else float("nan"),
         worst_above=float(metric[above].max()) if above.any() else float("nan"),
     )
+
+
+def largest_lyapunov(problem: DesignProblem, x, speeds_kmh, *, t_end: float = 8.0,
+                     t_transient: float = 2.0) -> np.ndarray:
+    """Largest Lyapunov exponent of the objective's model at each speed, 1/s.
+
+    A positive exponent means chaotic motion: a long-time average of it has no useful
+    gradient, and even the finite-window objective's gradient there grows with the window.
+    The exponent is computed on the model the objective differentiates (smoothed, fixed
+    RK4 steps), for the first vehicle of the fleet, from rest, over `t_end` seconds with
+    the first `t_transient` discarded (longer than the objective's window: the exponent
+    needs time to settle).
+
+    Args:
+        problem: the design problem.
+        x: design vector (n_vars,).
+        speeds_kmh: speeds, km/h, shape (n,).
+
+    Returns:
+        Exponents, 1/s, shape (n,).
+    """
+    speeds_kmh = np.asarray(speeds_kmh, dtype=float)
+    check_real("speeds_kmh", speeds_kmh, lo=0.0, lo_open=True, unit="km/h")
+    x = jnp.asarray(problem.vector(problem.layout(x)))
+    road = problem.road_for(x)
+    out = []
+    for v in speeds_kmh:
+        args = jaxhump.ModelArgs(vehicle=problem.vehicles[0], road=road,
+                                 speed=jnp.asarray(v * KMH_TO_MS),
+                                 smoothing=float(problem.smoothing))
+        lam = jaxhump.lyapunov_exponents(
+            jaxhump.vector_field, jnp.zeros(8), args, t_end=t_end, t_transient=t_transient,
+            k=1, renorm_interval=0.1, solver=jaxhump.RK4(), dt=float(problem.dt),
+        )
+        out.append(float(lam[0]))
+    return np.array(out)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
-_SEARCH_KEYS = ("starts", "steps", "learning_rate", "seed", "step_kmh")
+_SEARCH_KEYS = ("starts", "steps", "learning_rate", "seed", "step_kmh", "lyapunov")
 
 
 def register(sub) -> None:
@@ -18,7 +18,7 @@ def register(sub) -> None:
     )
     p.add_argument("--config", metavar="FILE",
                    help="TOML file with a [design] table (DesignProblem fields and starts, "
-                   "steps, learning_rate, seed, step_kmh); command-line options win")
+                   "steps, learning_rate, seed, step_kmh, lyapunov); command-line options win")
     p.add_argument("--v-min", type=float, help="lowest legal speed, km/h (default 30)")
     p.add_argument("--v-limit", type=float, help="speed limit, km/h (default 50)")
     p.add_argument("--width-bounds", type=float, nargs=2, metavar=("LO", "HI"),
@@ -44,6 +44,8 @@ def register(sub) -> None:
     p.add_argument("--learning-rate", type=float, help="Adam step size (default 0.15)")
     p.add_argument("--step-kmh", type=float, help="speed spacing of the verification scan "
                    "(default 0.5 km/h)")
+    p.add_argument("--no-lyapunov", dest="lyapunov", action="store_const", const=False,
+                   help="skip the Lyapunov exponents of the reliability report")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     from jaxhump._params_io import add_param_arguments
 
@@ -76,7 +78,7 @@ def problem_from_args(args):
     kw = _config(args.config) if args.config else {}
     for name in ("v_min", "v_limit", "width_bounds", "duty_bounds", "height_bounds", "metric",
                  "aggregate", "above_weight", "band_threshold", "n_speeds", "n_phases",
-                 "starts", "steps", "learning_rate", "step_kmh"):
+                 "starts", "steps", "learning_rate", "step_kmh", "lyapunov"):
         value = getattr(args, name, None)
         if value is not None:
             kw[name] = value

@@ -4,6 +4,7 @@ Small settings throughout: short windows, few speeds and phases; each compiled f
 is built once per module.
 """
 
+import dataclasses
 import json
 
 import numpy as np
@@ -27,7 +28,7 @@ def small():
 def test_gradient_matches_central_differences(small):
     # The fixed-step smoothed objective is a smooth function of the layout, so its
     # reverse-mode gradient must equal the central difference of the same objective.
-    problem, obj = small
+    _, obj = small
     x = np.array([2.6, 0.3])
     g = obj.gradient(x)
     h = 1e-5
@@ -38,6 +39,17 @@ def test_gradient_matches_central_differences(small):
         assert fd == pytest.approx(g["grad"][i], rel=1e-3)
     assert np.isfinite(g["noise_ratio"])
     assert g["grad_spread"].shape == (3, 2)
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "known discrepancy: the checkpointed adjoint under vmap over speeds and phases gives "
+    "a gradient about 1 % off at this design, while forward mode, diffrax's DirectAdjoint "
+    "and each sample alone agree with central differences"))
+def test_reverse_mode_gradient_equals_forward_mode(small):
+    problem, obj = small
+    rev = optimize.Objective(dataclasses.replace(problem, gradient="reverse"))
+    x = np.array([2.9, 0.2])
+    np.testing.assert_allclose(rev.gradient(x)["grad"], obj.gradient(x)["grad"], rtol=1e-9)
 
 
 def test_objective_parts_add_up(small):
@@ -111,16 +123,16 @@ def test_search_finds_the_wheel_hop_resonance_of_a_linear_vehicle():
 @pytest.mark.parametrize(
     "kwargs, match",
     [
-        (dict(v_min=50.0, v_limit=30.0), "v_limit"),
-        (dict(v_min=40.0, v_limit=40.0), "empty"),
-        (dict(width_bounds=(3.0, 2.0)), "wrong way round"),
-        (dict(duty_bounds=(0.2, 1.2)), "duty_bounds HI"),
-        (dict(duty_bounds=(-0.1, 0.4)), "duty_bounds LO"),
-        (dict(v_min=-5.0), "v_min"),
-        (dict(initial={"width": 9.0, "duty": 0.3}), "initial width"),
-        (dict(window=(1.0, 0.5)), "window"),
-        (dict(metric="vdv"), "metric"),
-        (dict(n_speeds=0), "n_speeds"),
+        ({"v_min": 50.0, "v_limit": 30.0}, "v_limit"),
+        ({"v_min": 40.0, "v_limit": 40.0}, "empty"),
+        ({"width_bounds": (3.0, 2.0)}, "wrong way round"),
+        ({"duty_bounds": (0.2, 1.2)}, "duty_bounds HI"),
+        ({"duty_bounds": (-0.1, 0.4)}, "duty_bounds LO"),
+        ({"v_min": -5.0}, "v_min"),
+        ({"initial": {"width": 9.0, "duty": 0.3}}, "initial width"),
+        ({"window": (1.0, 0.5)}, "window"),
+        ({"metric": "vdv"}, "metric"),
+        ({"n_speeds": 0}, "n_speeds"),
     ],
 )
 def test_bad_specifications_are_refused(kwargs, match):
@@ -141,7 +153,7 @@ def test_cli_end_to_end(tmp_path):
     rc = cli_main([
         "optimize", "--config", str(cfg), "--v-min", "35", "--v-limit", "50",
         "--width-bounds", "2.0", "3.5", "--duty-bounds", "0.15", "0.45", "--n-speeds", "2",
-        "--n-phases", "1", "--starts", "2", "--steps", "2", "--out", str(out),
+        "--n-phases", "1", "--starts", "2", "--steps", "2", "--no-lyapunov", "--out", str(out),
     ])
     assert rc == 0
     data = json.loads((out / "design.json").read_text())
