@@ -39,7 +39,7 @@ from ._validation import KMH_TO_MS, check_real
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
 
-__all__ = ["scan_speeds", "save_scan", "load_scan", "scan_params"]
+__all__ = ["load_scan", "save_scan", "scan_params", "scan_speeds"]
 
 _ROAD_ATTRS = ["h", "s1", "s2", "A", "sigma", "t_on", "n_humps", "corner_width", "rear_wheel"]
 
@@ -88,20 +88,22 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
     frac = jnp.arange(1, n_sub + 1, dtype=float) / n_sub
 
     def record(carry, k):
-        y, ok, steps, sumsq = carry
+        y, ok, steps, sumsq, sumsq_y = carry
         t0 = road.t_on + (m_first + k) * period
         ts = (t0 + frac * period).at[-1].set(road.t_on + (m_first + k + 1.0) * period)
         ys, ok, num = advance(y, ok, t0, ts)
         acc = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
         valid = k + 1.0 < n_valid
         sumsq = sumsq + jnp.where(valid, jnp.sum(acc**2), 0.0)
-        return (ys[-1], ok, steps + num, sumsq), ys[-1]
+        sumsq_y = sumsq_y + jnp.where(valid, jnp.sum(ys**2, axis=0), 0.0)
+        return (ys[-1], ok, steps + num, sumsq, sumsq_y), ys[-1]
 
-    (y, ok, steps, sumsq), points = jax.lax.scan(
-        record, (y, ok, steps, jnp.asarray(0.0)), jnp.arange(proto.n_record, dtype=float)
+    init = (y, ok, steps, jnp.asarray(0.0), jnp.zeros_like(y))
+    (y, ok, steps, sumsq, sumsq_y), points = jax.lax.scan(
+        record, init, jnp.arange(proto.n_record, dtype=float)
     )
     points = jnp.concatenate([y_first[None, :], points], axis=0)
-    return points, sumsq, ok, steps
+    return points, sumsq, sumsq_y, ok, steps
 
 
 @eqx.filter_jit
@@ -221,6 +223,7 @@ def scan_speeds(
         `xarray.Dataset` with coordinates `speed` (km/h), `point`, `state`; variables
         `poincare (speed, point, state)`, `t_first (speed)` (s), `hump_period (speed)` (s),
         `n_valid (speed)`, `rms_body_acc (speed)` (m/s^2, over the recorded periods),
+        `rms_state (speed, state)` (RMS of each state over the recorded periods),
         `num_steps (speed)`, `failed (speed)`, `x0 (speed, state)`, with `classify`
         `motion (speed)` and `period (speed)` (on the last `min(n_valid)` points of each
         speed; "failed" where the solver failed), with `lyapunov` `lyapunov` and
@@ -310,6 +313,7 @@ def scan_speeds(
     n_chunks = math.ceil(n / chunk)
     points = np.full((n, n_record + 1, 8), np.nan)
     sumsq = np.zeros(n)
+    sumsq_y = np.zeros((n, 8))
     ok = np.zeros(n, dtype=bool)
     steps = np.zeros(n, dtype=np.int64)
     bar = tqdm(total=n, desc="scan", unit="speed", disable=not progress)
@@ -321,9 +325,10 @@ def scan_speeds(
                 vehicle, road, jnp.asarray(v_ms[idx]), jnp.asarray(x0s[idx]),
                 jnp.asarray(m_first[idx]), jnp.asarray(counts[idx], dtype=float), proto,
             )
-            p, q, g, ns = (np.asarray(a) for a in out)
+            p, q, qy, g, ns = (np.asarray(a) for a in out)
             k = hi - lo
-            points[lo:hi], sumsq[lo:hi], ok[lo:hi], steps[lo:hi] = p[:k], q[:k], g[:k], ns[:k]
+            points[lo:hi], sumsq[lo:hi], sumsq_y[lo:hi] = p[:k], q[:k], qy[:k]
+            ok[lo:hi], steps[lo:hi] = g[:k], ns[:k]
             bar.update(k)
     finally:
         bar.close()
@@ -342,8 +347,11 @@ def scan_speeds(
         points[failed] = np.nan
     # Padding past each speed's window is NaN by design (see n_valid).
     points[np.arange(n_record + 1)[None, :] >= counts[:, None]] = np.nan
-    rms = np.sqrt(sumsq / ((counts - 1) * samples_per_period))
+    n_samples = (counts - 1) * samples_per_period
+    rms = np.sqrt(sumsq / n_samples)
     rms[failed] = np.nan
+    rms_state = np.sqrt(sumsq_y / n_samples[:, None])
+    rms_state[failed] = np.nan
 
     ds = xr.Dataset(
         {
@@ -358,6 +366,9 @@ def scan_speeds(
             "rms_body_acc": ("speed", rms, {
                 "long_name": "RMS body vertical acceleration over the recorded periods",
                 "units": "m/s^2"}),
+            "rms_state": (("speed", "state"), rms_state, {
+                "long_name": "RMS of each state over the recorded periods (about the "
+                             "static equilibrium)", "units": "SI (m, m/s, rad, rad/s)"}),
             "num_steps": ("speed", steps, {"long_name": "accepted solver steps"}),
             "failed": ("speed", failed.astype(np.int8), {"long_name": "solver failed (1)"}),
             "x0": (("speed", "state"), np.array(x0s), {"long_name": "initial state at t = 0"}),
@@ -410,8 +421,12 @@ def _add_classification(ds):
     labels = np.full(ds.speed.size, "failed", dtype=object)
     periods = np.zeros(ds.speed.size, dtype=np.int64)
     if np.any(ok):
+        # Tolerances relative to the size of each state over the whole orbit (from the
+        # samples between the Poincare times), not over the Poincare points alone: a
+        # velocity can be near zero at the strobe phase while the orbit swings widely.
+        scale = np.sqrt(np.mean(ds.rms_state.values[ok] ** 2, axis=0))
         lab, per = classify_scan(settled[ok], None if lyap is None else lyap[ok],
-                                 lyapunov_error=None if err is None else err[ok])
+                                 lyapunov_error=None if err is None else err[ok], scale=scale)
         labels[ok], periods[ok] = lab, per
     ds["motion"] = ("speed", labels.astype(str).astype(object),
                     {"long_name": "class of motion (jaxhump.classify_scan, on the last "

@@ -13,7 +13,7 @@ from jaxhump._cli_scan import speed_range
 # The settings of `jaxhump scan --v-min 50 --v-max 50.4 --step 0.2 --t-end 1.5
 # --t-transient 0.5 --chunk-size 2`, so that tests/test_cli_scan.py reuses the compilation.
 SPEEDS = speed_range(50.0, 50.4, 0.2)
-KW = dict(t_end=1.5, t_transient=0.5, chunk_size=2, progress=False)
+KW = {"t_end": 1.5, "t_transient": 0.5, "chunk_size": 2, "progress": False}
 
 
 @pytest.fixture(scope="module")
@@ -69,6 +69,8 @@ def test_equals_one_by_one_simulate(scan, model):
         if ds.n_valid.values[i] == m:
             rms = np.sqrt(np.mean(np.asarray(res.body_acc)[1:] ** 2))
             np.testing.assert_allclose(float(ds.rms_body_acc[i]), rms, rtol=1e-6)
+            rms_y = np.sqrt(np.mean(ys[1:] ** 2, axis=0))
+            np.testing.assert_allclose(ds.rms_state.values[i], rms_y, rtol=1e-5)
 
 
 def test_netcdf_round_trip(scan, model, tmp_path):
@@ -98,16 +100,16 @@ def test_plots(scan, model):
 @pytest.mark.parametrize(
     "kw, match",
     [
-        (dict(speeds_kmh=[50.0, -1.0]), "speeds_kmh = -1"),
-        (dict(speeds_kmh=[]), "non-empty"),
-        (dict(speeds_kmh=[np.nan]), "speeds_kmh = nan"),
-        (dict(t_transient=1.5), "t_transient = 1.5"),
-        (dict(t_end=-1.0), "t_end = -1"),
-        (dict(t_end=0.55), "fewer than 2 hump periods"),
-        (dict(x0=np.zeros(7)), "shape"),
-        (dict(x0="rest"), "x0"),
-        (dict(on_failure="ignore"), "on_failure"),
-        (dict(chunk_size=0), "chunk_size = 0"),
+        ({"speeds_kmh": [50.0, -1.0]}, "speeds_kmh = -1"),
+        ({"speeds_kmh": []}, "non-empty"),
+        ({"speeds_kmh": [np.nan]}, "speeds_kmh = nan"),
+        ({"t_transient": 1.5}, "t_transient = 1.5"),
+        ({"t_end": -1.0}, "t_end = -1"),
+        ({"t_end": 0.55}, "fewer than 2 hump periods"),
+        ({"x0": np.zeros(7)}, "shape"),
+        ({"x0": "rest"}, "x0"),
+        ({"on_failure": "ignore"}, "on_failure"),
+        ({"chunk_size": 0}, "chunk_size = 0"),
     ],
 )
 def test_bad_arguments(model, kw, match):
