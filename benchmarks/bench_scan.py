@@ -117,7 +117,7 @@ def _rhs_factory(vehicle, road):
     def rk4_scan(speeds_ms, y0, t_end, n_per):
         # Fixed step dt = T / n_per, Poincare point every n_per steps, from t = 0 to t_end.
         n_speed = speeds_ms.shape[0]
-        n_pts = int(math.floor(t_end * speeds_ms.max() / s + 1e-9)) + 1
+        n_pts = math.floor(t_end * speeds_ms.max() / s + 1e-9) + 1
         out = np.full((n_speed, n_pts, 2), np.nan)
         k1 = np.empty(8)
         k2 = np.empty(8)
@@ -128,7 +128,7 @@ def _rhs_factory(vehicle, road):
             v = speeds_ms[i]
             period = s / v
             dt = period / n_per
-            n_i = int(math.floor(t_end / period + 1e-9)) + 1
+            n_i = math.floor(t_end / period + 1e-9) + 1
             y = y0.copy()
             out[i, 0, 0] = y[0]
             out[i, 0, 1] = y[2]
@@ -233,7 +233,7 @@ def main() -> None:
         t_run = time.perf_counter() - t
         e = _err(pts[sub][:, :ref.shape[1]], ref)
         errs.append(max(e[0] / 1e-3, e[1] / 1e-3))  # combined, relative to ~1 mm / 1 mrad
-        n_steps = sum((int(math.floor(t_end / (float(road.width) / v) + 1e-9))) * n_per
+        n_steps = sum((math.floor(t_end / (float(road.width) / v) + 1e-9)) * n_per
                       for v in v_ms)
         costs.append(t_run / n_steps)
         print(f"{'numba RK4 dt = T/' + str(n_per):<42} {t_run:8.2f}   {e[0]:.2e}     {e[1]:.2e}")
@@ -241,7 +241,7 @@ def main() -> None:
     print(f"  RK4 observed order on this forcing: {order:.2f} (the road's slope jumps at the "
           f"trapezoid's corners, so the tire damper force is discontinuous in time)")
     cost = float(np.median(costs))
-    total_periods = sum(int(math.floor(t_end / (float(road.width) / v) + 1e-9)) for v in v_ms)
+    total_periods = sum(math.floor(t_end / (float(road.width) / v) + 1e-9) for v in v_ms)
     for label, t_jax, e in rows:
         target = max(e[0] / 1e-3, e[1] / 1e-3)
         n_match = n_list[-1] * (errs[-1] / target) ** (1.0 / order)

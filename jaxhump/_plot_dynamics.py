@@ -6,10 +6,10 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from ._vector_field import STATE_NAMES  # noqa: E402
+from ._vector_field import STATE_NAMES
 
 __all__ = ["plot_bifurcation", "plot_motion_panel", "plot_trajectory_panel", "strobe_times"]
 

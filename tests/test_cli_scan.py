@@ -60,7 +60,7 @@ def test_bad_arguments(tmp_path, capsys, extra, match):
 def test_module_entry_point_reports_errors():
     proc = subprocess.run(
         [sys.executable, "-m", "jaxhump.cli", "scan", "--step", "-0.2"],
-        capture_output=True, text=True, timeout=120,
+        capture_output=True, text=True, timeout=120, check=False,
     )
     assert proc.returncode == 2
     assert "--step = -0.2 km/h is outside the accepted range" in proc.stderr
