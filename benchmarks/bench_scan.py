@@ -248,6 +248,14 @@ def main() -> None:
         t_match = cost * total_periods * n_match
         print(f"  RK4 matching {label.split()[-1]:>5} accuracy: N = T/dt ~ {n_match:.3g}, "
               f"extrapolated {t_match:.3g} s -> jaxhump / numba = {t_jax / t_match:.2g}")
+        if t_match < (30.0 if opts.quick else 300.0):  # affordable: run it to confirm
+            n_run = math.ceil(n_match / 8.0) * 8  # keep dt landing on the corners
+            t = time.perf_counter()
+            pts = rk4_scan(v_ms, y0, t_end, n_run)
+            t_run = time.perf_counter() - t
+            e_run = _err(pts[sub][:, :ref.shape[1]], ref)
+            print(f"{'numba RK4 dt = T/' + str(n_run) + ' (run)':<42} {t_run:8.2f}   "
+                  f"{e_run[0]:.2e}     {e_run[1]:.2e}   -> jaxhump / numba = {t_jax / t_run:.2g}")
 
     # SciPy RK45 on 3 speeds, extrapolated.
     pick = sub[[0, len(sub) // 2, -1]]

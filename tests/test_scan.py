@@ -130,3 +130,21 @@ def test_failures_are_reported(model):
     assert any("failed" in str(w.message) for w in caught)
     assert np.all(ds.failed.values == 1)
     assert np.all(np.isnan(ds.poincare.values)) and np.all(np.isnan(ds.rms_body_acc.values))
+
+
+def test_lyapunov_option_matches_direct_call(scan, model):
+    vehicle, road = model
+    ds = jaxhump.scan_speeds(vehicle, road, SPEEDS, lyapunov=True,
+                             lyapunov_options={"n_periods": 20}, **KW)
+    assert ds.lyapunov.dims == ("speed", "exponent") and ds.lyapunov.shape == (3, 1)
+    np.testing.assert_array_equal(ds.poincare.values, scan.poincare.values)
+    i = 1
+    last = int(ds.n_valid[i]) - 1
+    period = float(ds.hump_period[i])
+    t0 = float(ds.t_first[i]) + last * period
+    args = jaxhump.ModelArgs(vehicle=vehicle, road=road,
+                             speed=jnp.asarray(SPEEDS[i] * jaxhump.KMH_TO_MS))
+    direct = jaxhump.lyapunov_exponents(jaxhump.vector_field, jnp.asarray(ds.poincare.values[i, last]),
+                                        args, t0=t0, t_end=t0 + 20 * period, renorm_interval=period)
+    np.testing.assert_allclose(ds.lyapunov.values[i], np.asarray(direct), rtol=1e-10)
+    assert "motion" in ds and np.all(np.isfinite(ds.lyapunov_stderr.values))
