@@ -3,9 +3,6 @@ phase portrait / Poincare map / power spectrum panel of one speed (Figs. 5-7).""
 
 from __future__ import annotations
 
-import matplotlib
-
-matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
