@@ -317,6 +317,7 @@ def scan_speeds(
     ok = np.zeros(n, dtype=bool)
     steps = np.zeros(n, dtype=np.int64)
     bar = tqdm(total=n, desc="scan", unit="speed", disable=not progress)
+    n_done = 0
     try:
         for c in range(n_chunks):
             lo, hi = c * chunk, min((c + 1) * chunk, n)
@@ -329,9 +330,22 @@ def scan_speeds(
             k = hi - lo
             points[lo:hi], sumsq[lo:hi], sumsq_y[lo:hi] = p[:k], q[:k], qy[:k]
             ok[lo:hi], steps[lo:hi] = g[:k], ns[:k]
+            n_done = hi
             bar.update(k)
+    except KeyboardInterrupt:
+        # Keep what is finished: the speeds of the completed chunks become the result.
+        if n_done == 0:
+            raise
+        warnings.warn(
+            f"scan_speeds interrupted: returning the {n_done} of {n} speeds finished "
+            f"(attribute complete = 0)", stacklevel=2,
+        )
     finally:
         bar.close()
+    if n_done < n:
+        speeds, points, sumsq, sumsq_y = speeds[:n_done], points[:n_done], sumsq[:n_done], sumsq_y[:n_done]
+        ok, steps, counts, x0s = ok[:n_done], steps[:n_done], counts[:n_done], x0s[:n_done]
+        t_first, period = t_first[:n_done], period[:n_done]
 
     failed = ~ok
     if np.any(failed):
@@ -385,6 +399,7 @@ def scan_speeds(
             "dt": "adaptive" if dt is None else float(dt), "smoothing": float(smoothing),
             "samples_per_period": int(samples_per_period),
             "protocol": "Poincare points at t_on + k*T in [t_transient, t_end], from x0 at t=0",
+            "complete": int(n_done == n),
         },
     )
     if lyapunov:

@@ -148,3 +148,25 @@ def test_lyapunov_option_matches_direct_call(scan, model):
                                         args, t0=t0, t_end=t0 + 20 * period, renorm_interval=period)
     np.testing.assert_allclose(ds.lyapunov.values[i], np.asarray(direct), rtol=1e-10)
     assert "motion" in ds and np.all(np.isfinite(ds.lyapunov_stderr.values))
+
+
+def test_interrupted_scan_keeps_finished_chunks(scan, model, monkeypatch):
+    import jaxhump._scan as scan_module
+
+    real_chunk = scan_module._scan_chunk
+    calls = []
+
+    def interrupt_second_chunk(*args):
+        calls.append(1)
+        if len(calls) == 2:
+            raise KeyboardInterrupt
+        return real_chunk(*args)
+
+    monkeypatch.setattr(scan_module, "_scan_chunk", interrupt_second_chunk)
+    with pytest.warns(UserWarning, match="interrupted: returning the 2 of 3 speeds"):
+        partial = jaxhump.scan_speeds(*model, SPEEDS, **KW)
+    assert partial.attrs["complete"] == 0 and scan.attrs["complete"] == 1
+    assert partial.sizes["speed"] == 2
+    xr.testing.assert_identical(
+        partial.poincare, scan.poincare.isel(speed=slice(0, 2))
+    )
