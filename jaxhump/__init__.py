@@ -12,6 +12,14 @@ import jax
 if "JAX_ENABLE_X64" not in os.environ:
     jax.config.update("jax_enable_x64", True)
 
+from . import _presets as presets  # noqa: F401  (the layout presets, as a namespace)
+from ._analysis import poincare_points as poincare_points
+from ._analysis import poincare_times as poincare_times
+from ._analysis import power_spectrum as power_spectrum
+from ._classify import MotionClass as MotionClass
+from ._classify import classify_motion as classify_motion
+from ._classify import classify_scan as classify_scan
+from ._classify import motion_regions as motion_regions
 from ._comfort import Band as Band
 from ._comfort import Passage as Passage
 from ._comfort import comfort_vs_speed as comfort_vs_speed
@@ -30,23 +38,16 @@ from ._iso2631 import rms as rms
 from ._iso2631 import running_rms as running_rms
 from ._iso2631 import vdv as vdv
 from ._iso2631 import weighted_rms as weighted_rms
-from ._analysis import poincare_points as poincare_points
-from ._analysis import poincare_times as poincare_times
-from ._analysis import power_spectrum as power_spectrum
-from ._classify import MotionClass as MotionClass
-from ._classify import classify_motion as classify_motion
-from ._classify import classify_scan as classify_scan
-from ._classify import motion_regions as motion_regions
 from ._lyapunov import LyapunovResult as LyapunovResult
 from ._lyapunov import lyapunov_exponents as lyapunov_exponents
 from ._lyapunov import lyapunov_spectrum as lyapunov_spectrum
-from ._plot_dynamics import plot_bifurcation as plot_bifurcation
-from ._plot_dynamics import plot_motion_panel as plot_motion_panel
-from ._plot_dynamics import plot_trajectory_panel as plot_trajectory_panel
-from . import _presets as presets
 from ._plot_comfort import plot_comfort_vs_speed as plot_comfort_vs_speed
 from ._plot_comfort import plot_vibration_histories as plot_vibration_histories
 from ._plot_comfort import plot_weightings as plot_weightings
+from ._plot_dynamics import plot_bifurcation as plot_bifurcation
+from ._plot_dynamics import plot_motion_panel as plot_motion_panel
+from ._plot_dynamics import plot_trajectory_panel as plot_trajectory_panel
+from ._plot_sweep import plot_sweep_maps as plot_sweep_maps
 from ._road import HumpRoad as HumpRoad
 from ._scan import load_scan as load_scan
 from ._scan import save_scan as save_scan
@@ -64,7 +65,6 @@ from ._sweep import SweepSummary as SweepSummary
 from ._sweep import load_sweep_config as load_sweep_config
 from ._sweep import open_sweep as open_sweep
 from ._sweep import run_sweep as run_sweep
-from ._plot_sweep import plot_sweep_maps as plot_sweep_maps
 from ._validation import KMH_TO_MS as KMH_TO_MS
 from ._vector_field import STATE_NAMES as STATE_NAMES
 from ._vector_field import Forces as Forces

@@ -118,7 +118,9 @@ def iso2631_response(f_hz, weighting: str = "Wk"):
 
 def _check_dt(dt) -> float:
     if is_traced(dt):
-        raise ValueError("dt must be a concrete number (it sets the FFT length), not a traced value")
+        raise ValueError(
+            "dt must be a concrete number (it sets the FFT length), not a traced value"
+        )
     check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
     return float(dt)
 

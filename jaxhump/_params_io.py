@@ -40,7 +40,9 @@ def _check_keys(table: dict, allowed, where: str):
 
 def add_param_arguments(parser) -> None:
     """Add `--params FILE`, `--vehicle KEY=VALUE ...` and `--road KEY=VALUE ...`."""
-    parser.add_argument("--params", metavar="FILE", help="TOML file with [vehicle] and [road] tables")
+    parser.add_argument(
+        "--params", metavar="FILE", help="TOML file with [vehicle] and [road] tables"
+    )
     parser.add_argument(
         "--vehicle", nargs="+", default=[], metavar="KEY=VALUE",
         help="vehicle parameters, names as in the paper (m_b=1180 k_f2=36952 ...)",

@@ -343,9 +343,10 @@ def scan_speeds(
     finally:
         bar.close()
     if n_done < n:
-        speeds, points, sumsq, sumsq_y = speeds[:n_done], points[:n_done], sumsq[:n_done], sumsq_y[:n_done]
-        ok, steps, counts, x0s = ok[:n_done], steps[:n_done], counts[:n_done], x0s[:n_done]
-        t_first, period = t_first[:n_done], period[:n_done]
+        keep = slice(0, n_done)
+        speeds, points, sumsq, sumsq_y = speeds[keep], points[keep], sumsq[keep], sumsq_y[keep]
+        ok, steps, counts, x0s = ok[keep], steps[keep], counts[keep], x0s[keep]
+        t_first, period = t_first[keep], period[keep]
 
     failed = ~ok
     if np.any(failed):

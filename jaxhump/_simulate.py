@@ -54,7 +54,9 @@ def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
             return jnp.zeros(8, dtype=float) * vehicle.m_b
         if x0 == "seed":
             return vehicle.seed_initial_state()
-        raise ValueError(f"x0 = {x0!r} is not one of 'equilibrium', 'seed' or an array of shape (8,)")
+        raise ValueError(
+            f"x0 = {x0!r} is not one of 'equilibrium', 'seed' or an array of shape (8,)"
+        )
     arr = jnp.asarray(x0, dtype=float)
     if arr.shape != (8,):
         raise ValueError(f"x0 must have shape (8,), got shape {arr.shape}")

@@ -370,7 +370,7 @@ def _block_slices(shape, block, index) -> tuple[slice, ...]:
 def _block_lanes(grid: SweepGrid, block, index) -> dict[str, np.ndarray]:
     """The parameter values of one block's lanes, edge blocks padded with the edge value."""
     per_axis = []
-    for (name, values), i, b in zip(grid.axes.items(), index, block):
+    for values, i, b in zip(grid.axes.values(), index, block):
         idx = np.minimum(i * b + np.arange(b), values.size - 1)
         per_axis.append(values[idx])
     mesh = np.meshgrid(*per_axis, indexing="ij")

@@ -13,8 +13,8 @@ import sys
 # (module, attribute) of each subcommand's `register` function, in --help order.
 _SUBCOMMANDS = [
     ("jaxhump._cli_simulate", "register"),
-    ("jaxhump._cli_comfort", "register"),
     ("jaxhump._cli_scan", "register"),
+    ("jaxhump._cli_comfort", "register"),
     ("jaxhump._cli_sweep", "register"),
     ("optimize.cli", "register"),
 ]

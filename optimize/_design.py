@@ -102,8 +102,9 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     Writes `design.json` (initial and optimised layout with keys `width_m`, `duty`, ...,
     their figures of merit, gradient reliability (noise ratio over phases, largest
     Lyapunov exponent at each objective speed), the verification bands and a plain
-    verdict on the legal range), `history.npz` (every step of every start), `metric_vs_speed.png` and
-    `search_path.png`. `lyapunov=False` skips the Lyapunov exponents (reported as NaN).
+    verdict on the legal range), `history.npz` (every step of every start),
+    `metric_vs_speed.png` and `search_path.png`. `lyapunov=False` skips the Lyapunov
+    exponents (reported as NaN).
 
     Example:
         >>> import optimize

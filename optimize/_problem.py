@@ -102,7 +102,8 @@ class DesignProblem:
     initial: dict | None = None
     vehicles: Sequence[jaxhump.Vehicle] = dataclasses.field(
         default_factory=lambda: (jaxhump.Vehicle(),))
-    road: jaxhump.HumpRoad = dataclasses.field(default_factory=lambda: jaxhump.HumpRoad(h=0.03, A=0.0))
+    road: jaxhump.HumpRoad = dataclasses.field(
+        default_factory=lambda: jaxhump.HumpRoad(h=0.03, A=0.0))
     metric: str = "rms"
     aggregate: str = "softmax"
     softmax_scale: float = 0.02
@@ -152,7 +153,9 @@ class DesignProblem:
         try:
             t_a, t_b = (float(t) for t in self.window)
         except (TypeError, ValueError):
-            raise ValueError(f"window must be a pair (t_start, t_end) in s, got {self.window!r}")
+            raise ValueError(
+                f"window must be a pair (t_start, t_end) in s, got {self.window!r}"
+            ) from None
         check_real("window t_start", t_a, lo=0.0, unit="s")
         if not t_b > t_a:
             raise ValueError(

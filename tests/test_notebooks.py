@@ -1,6 +1,5 @@
 """Every notebook in notebooks/ runs top to bottom without error (quick settings)."""
 
-import os
 from pathlib import Path
 
 import nbformat
