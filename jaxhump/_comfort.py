@@ -39,7 +39,7 @@ from ._iso2631 import (
 from ._road import HumpRoad
 from ._simulate import SimulationResult, SolverError, _Config, _max_humps, simulate, solve
 from ._solvers import RK4
-from ._validation import KMH_TO_MS, check_real
+from ._validation import KMH_TO_MS, check_real, check_solver_options
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -404,11 +404,7 @@ def comfort_vs_speed(
     check_real("t_on", t_on, lo=0.0, unit="s")
     check_real("t_settle", t_settle, lo=0.0, unit="s")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
-    check_real("rtol", rtol, lo=0.0, lo_open=True)
-    check_real("atol", atol, lo=0.0, lo_open=True)
-    check_real("smoothing", smoothing, lo=0.0)
-    if dt is not None:
-        check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
+    check_solver_options(rtol=rtol, atol=atol, smoothing=smoothing, dt=dt)
     if int(chunk) < 1:
         raise ValueError(f"chunk = {chunk!r} is outside the accepted range [1, inf)")
     n = _zone_humps(road, n_humps, zone_length)

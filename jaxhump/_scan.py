@@ -35,7 +35,7 @@ import numpy as np
 
 from ._road import HumpRoad
 from ._simulate import SolverError, _Config, _max_humps, initial_state, solve
-from ._validation import KMH_TO_MS, check_real
+from ._validation import KMH_TO_MS, check_real, check_solver_options
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -256,11 +256,7 @@ def scan_speeds(
     check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
     check_real("samples_per_period", samples_per_period, lo=1)
     check_real("chunk_size", chunk_size, lo=1)
-    check_real("rtol", rtol, lo=0.0, lo_open=True)
-    check_real("atol", atol, lo=0.0, lo_open=True)
-    check_real("smoothing", smoothing, lo=0.0)
-    if dt is not None:
-        check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
+    check_solver_options(rtol=rtol, atol=atol, smoothing=smoothing, dt=dt)
     if n_points is not None:
         check_real("n_points", n_points, lo=2)
     if on_failure not in ("raise", "nan"):

@@ -47,7 +47,7 @@ from jax.sharding import PartitionSpec as P
 from ._road import HumpRoad
 from ._simulate import _Config, _max_humps, initial_state, solve
 from ._solvers import RK4
-from ._validation import KMH_TO_MS, check_real
+from ._validation import KMH_TO_MS, check_real, check_solver_options
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -277,10 +277,7 @@ class SweepSettings:
                    unit="s")
         window = float(self.t_end) - float(self.t_transient)
         check_real("dt_save", self.dt_save, lo=0.0, hi=window, lo_open=True, unit="s")
-        if self.dt is not None:
-            check_real("dt", self.dt, lo=0.0, lo_open=True, unit="s")
-        check_real("rtol", self.rtol, lo=0.0, lo_open=True)
-        check_real("atol", self.atol, lo=0.0, lo_open=True)
+        check_solver_options(rtol=self.rtol, atol=self.atol, dt=self.dt)
         if self.max_steps is not None and (not float(self.max_steps).is_integer()
                                            or self.max_steps < 1):
             raise ValueError(f"max_steps = {self.max_steps!r} must be a whole number >= 1")

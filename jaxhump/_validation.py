@@ -13,7 +13,7 @@ import math
 import jax
 import numpy as np
 
-__all__ = ["check_real", "is_traced", "KMH_TO_MS"]
+__all__ = ["check_real", "check_solver_options", "is_traced", "KMH_TO_MS"]
 
 #: One km/h in m/s. Speeds are km/h at the user-facing API and m/s inside.
 KMH_TO_MS = 1000.0 / 3600.0
@@ -77,3 +77,18 @@ def check_real(
             raise ValueError(
                 f"{name} = {shown}{unit_s} is outside the accepted range {rng}{unit_s}"
             )
+
+
+def check_solver_options(*, rtol, atol, smoothing=0.0, dt=None) -> None:
+    """Check the numerical options shared by every integrating entry point.
+
+    Args:
+        rtol, atol: tolerances of the adaptive step-size controller, > 0.
+        smoothing: smoothing width of the spring sign and damper switch, >= 0.
+        dt: a fixed step in s (> 0), or None for adaptive steps.
+    """
+    check_real("rtol", rtol, lo=0.0, lo_open=True)
+    check_real("atol", atol, lo=0.0, lo_open=True)
+    check_real("smoothing", smoothing, lo=0.0)
+    if dt is not None:
+        check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
