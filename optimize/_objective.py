@@ -139,10 +139,18 @@ class Objective:
             fn = jax.jacfwd(fn, has_aux=True)
         elif with_grad:
             fn = jax.value_and_grad(fn, has_aux=True)
-        over_phase = jax.vmap(fn, in_axes=(None, None, None, 0))
-        over_speed = jax.vmap(over_phase, in_axes=(None, None, 0, None))
-        over_fleet = jax.vmap(over_speed, in_axes=(None, 0, None, None))
-        out = over_fleet(x, self.fleet, self.speeds_ms, self.phases)
+        # One flat vmap over every (vehicle, speed, phase) sample, not three nested ones:
+        # reverse mode through diffrax's checkpointed adjoint under nested vmaps gave
+        # wrong per-sample gradients (about 4 % off for one sample of the test problem),
+        # while the flat vmap, forward mode and each sample alone agree.
+        n_v = jax.tree_util.tree_leaves(self.fleet)[0].shape[0]
+        shape = (n_v, self.speeds_ms.shape[0], self.phases.shape[0])
+        i_v, i_s, i_p = (a.ravel() for a in jnp.meshgrid(
+            *(jnp.arange(n) for n in shape), indexing="ij"))
+        fleet = jax.tree_util.tree_map(lambda a: a[i_v], self.fleet)
+        out = jax.vmap(fn, in_axes=(None, 0, 0, 0))(
+            x, fleet, self.speeds_ms[i_s], self.phases[i_p])
+        out = jax.tree_util.tree_map(lambda a: a.reshape(shape + a.shape[1:]), out)
         if with_grad and self.problem.gradient == "forward":
             g, (m, ok) = out
             return m, g, ok

@@ -89,9 +89,7 @@ class DesignProblem:
             `ForwardMode`, one tangent per design variable; cheapest for the two or three
             variables here) or "reverse" (diffrax's checkpointed adjoint,
             `RecursiveCheckpointAdjoint`; its cost does not grow with the variables).
-            Caution: batched over speeds and phases, the reverse gradient has been seen to
-            differ from central differences by about 1 % at some designs while each
-            sample alone agrees (see tests/test_optimize.py); forward mode agrees.
+            Both agree with each other and with central differences.
     """
 
     v_min: float = 30.0

@@ -41,11 +41,9 @@ def test_gradient_matches_central_differences(small):
     assert g["grad_spread"].shape == (3, 2)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "known discrepancy: the checkpointed adjoint under vmap over speeds and phases gives "
-    "a gradient about 1 % off at this design, while forward mode, diffrax's DirectAdjoint "
-    "and each sample alone agree with central differences"))
 def test_reverse_mode_gradient_equals_forward_mode(small):
+    # At this design, nested vmaps (vehicle, speed, phase) around the checkpointed adjoint
+    # gave one sample's gradient about 4 % off; the objective now uses one flat vmap.
     problem, obj = small
     rev = optimize.Objective(dataclasses.replace(problem, gradient="reverse"))
     x = np.array([2.9, 0.2])
