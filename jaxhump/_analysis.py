@@ -14,20 +14,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._validation import check_real, is_traced
+from ._validation import check_int, check_real, is_traced
 
 __all__ = ["poincare_points", "poincare_times", "power_spectrum"]
-
-
-def check_int(name: str, value, lo: int, hi: int | None = None, note: str = "") -> None:
-    """Raise `ValueError` unless `value` is an integer (not a bool) in [lo, hi]."""
-    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
-    ok = ok and value >= lo and (hi is None or value <= hi)
-    if not ok:
-        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
-        raise ValueError(
-            f"{name} = {value!r} is outside the accepted range: an integer {rng}{note}"
-        )
 
 
 def poincare_times(period: float, t_start: float, t_stop: float, *, phase: float = 0.0,

@@ -60,8 +60,7 @@ import dataclasses
 
 import numpy as np
 
-from ._analysis import check_int
-from ._validation import check_real
+from ._validation import check_int, check_real
 
 __all__ = ["LABELS", "MotionClass", "classify_motion", "classify_scan", "motion_regions"]
 

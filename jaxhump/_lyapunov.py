@@ -25,10 +25,9 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._analysis import check_int
 from ._simulate import SolverError, _max_humps
 from ._solvers import RK4
-from ._validation import check_real, is_traced
+from ._validation import check_int, check_real, is_traced
 from ._vector_field import ModelArgs
 
 __all__ = ["LyapunovResult", "lyapunov_exponents", "lyapunov_spectrum"]

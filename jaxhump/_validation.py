@@ -13,7 +13,7 @@ import math
 import jax
 import numpy as np
 
-__all__ = ["check_real", "check_solver_options", "is_traced", "KMH_TO_MS"]
+__all__ = ["check_int", "check_real", "check_solver_options", "is_traced", "KMH_TO_MS"]
 
 #: One km/h in m/s. Speeds are km/h at the user-facing API and m/s inside.
 KMH_TO_MS = 1000.0 / 3600.0
@@ -77,6 +77,17 @@ def check_real(
             raise ValueError(
                 f"{name} = {shown}{unit_s} is outside the accepted range {rng}{unit_s}"
             )
+
+
+def check_int(name: str, value, lo: int, hi: int | None = None, note: str = "") -> None:
+    """Raise `ValueError` unless `value` is an integer (not a bool) in [lo, hi]."""
+    ok = isinstance(value, (int, np.integer)) and not isinstance(value, bool)
+    ok = ok and value >= lo and (hi is None or value <= hi)
+    if not ok:
+        rng = f">= {lo}" if hi is None else f"in [{lo}, {hi}]"
+        raise ValueError(
+            f"{name} = {value!r} is outside the accepted range: an integer {rng}{note}"
+        )
 
 
 def check_solver_options(*, rtol, atol, smoothing=0.0, dt=None) -> None:
