@@ -43,7 +43,6 @@ def check_real(
     lo_open: bool = False,
     hi_open: bool = False,
     unit: str = "",
-    allow_inf: bool = False,
 ) -> None:
     """Raise `ValueError` unless every element of `value` is real, finite and in range.
 
@@ -53,7 +52,6 @@ def check_real(
         lo, hi: the bounds of the accepted range (None for unbounded).
         lo_open, hi_open: whether the bound itself is excluded.
         unit: the unit, printed after the value.
-        allow_inf: accept `+inf` (used for "endless" counts).
     """
     if is_traced(value):
         return
@@ -67,7 +65,7 @@ def check_real(
         ) from None
     flat = arr.reshape(-1)
     for v in flat:
-        bad = math.isnan(v) or (math.isinf(v) and not (allow_inf and v > 0))
+        bad = not math.isfinite(v)
         if not bad and lo is not None:
             bad = v <= lo if lo_open else v < lo
         if not bad and hi is not None:
