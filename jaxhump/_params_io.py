@@ -12,7 +12,7 @@ from ._vehicle import Vehicle
 __all__ = ["load_params", "add_param_arguments", "params_from_args"]
 
 _VEHICLE_FIELDS = [f.name for f in dataclasses.fields(Vehicle)]
-_ROAD_FIELDS = ["h", "s1", "s2", "A", "sigma", "t_on", "n_humps", "corner_width", "rear_wheel"]
+_ROAD_FIELDS = [f.name for f in dataclasses.fields(HumpRoad)]
 
 
 def load_params(path) -> dict:
@@ -20,7 +20,7 @@ def load_params(path) -> dict:
 
     Raises:
         FileNotFoundError: the file does not exist.
-        ValueError: unknown keys or bad TOML, naming the key.
+        ValueError: the file is not valid TOML (its keys are checked by `params_from_args`).
     """
     path = Path(path)
     if not path.is_file():
@@ -78,8 +78,4 @@ def params_from_args(args, road_defaults: dict | None = None) -> tuple[Vehicle, 
     road_kw.update(_parse_pairs(args.road, "--road"))
     _check_keys(vehicle_kw, _VEHICLE_FIELDS, "vehicle parameters")
     _check_keys(road_kw, _ROAD_FIELDS, "road parameters")
-    if "n_humps" in road_kw and road_kw["n_humps"] is not None:
-        n = float(road_kw["n_humps"])
-        if n != int(n):
-            raise ValueError(f"road n_humps = {n:g} must be a whole number")
     return Vehicle(**vehicle_kw), HumpRoad(**road_kw)
