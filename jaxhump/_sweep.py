@@ -44,6 +44,7 @@ import jax.numpy as jnp
 import numpy as np
 from jax.sharding import PartitionSpec as P
 
+from ._iso2631 import rms, weighted_rms
 from ._road import HumpRoad
 from ._simulate import _Config, _max_humps, initial_state, solve
 from ._solvers import RK4
@@ -292,20 +293,10 @@ class SweepSettings:
                 raise ValueError(f"metric {m!r} is not one of {list(METRICS)}")
         if len(set(metrics)) != len(metrics):
             raise ValueError(f"metrics {list(metrics)} name one metric twice")
-        if "wk_rms" in metrics and _weighted_rms() is None:
-            raise ValueError("metric 'wk_rms' needs jaxhump.weighted_rms, which is not available")
 
     @property
     def n_save(self) -> int:
         return int(round((self.t_end - self.t_transient) / self.dt_save)) + 1
-
-
-def _weighted_rms():
-    try:
-        from . import _iso2631
-    except ImportError:
-        return None
-    return getattr(_iso2631, "weighted_rms", None)
 
 
 def load_sweep_config(path) -> dict:
@@ -443,14 +434,14 @@ def _block_metrics(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save):
         out = {}
         for m in metrics:
             if m == "rms_acc":
-                v = jnp.sqrt(jnp.sum(jnp.where(window, acc**2, 0.0)) / jnp.sum(window))
+                v = rms(acc, where=window)
             elif m == "p2p_disp":
                 v = (jnp.max(jnp.where(window, x_b, -jnp.inf))
                      - jnp.min(jnp.where(window, x_b, jnp.inf)))
             else:
                 # The weighting filter runs over the whole record, so the transient's
                 # history feeds the window as it does in a measurement.
-                v = _weighted_rms()(acc, dt_save, "Wk", where=window)
+                v = weighted_rms(acc, dt_save, "Wk", where=window)
             out[m] = jnp.where(ok, v, jnp.nan)
         return out, ok, result._value, num_steps
 
