@@ -39,7 +39,7 @@ from ._iso2631 import (
 from ._road import HumpRoad
 from ._simulate import SimulationResult, SolverError, _Config, _max_humps, simulate, solve
 from ._solvers import RK4
-from ._validation import KMH_TO_MS, check_real, check_solver_options
+from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -372,7 +372,9 @@ def comfort_vs_speed(
 
     Returns:
         An `xarray.Dataset` over dimension `speed_kmh` with one variable per metric
-        (units and meaning in their attrs) and attrs `metric`, `window`, `seat`, `n_humps`.
+        (units and meaning in their attrs) and attrs `metric`, `window`, `seat_m`,
+        `n_humps`, the road's `s1_m`, `s2_m`, `h_m`, `A_m`, `sigma`, and `t_on_s`,
+        `t_end_s`, `dt_save_s`.
         If interrupted (Ctrl-C), the speeds finished so far are returned, with attr
         `complete = 0`.
 
@@ -405,8 +407,9 @@ def comfort_vs_speed(
     check_real("t_settle", t_settle, lo=0.0, unit="s")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
     check_solver_options(rtol=rtol, atol=atol, smoothing=smoothing, dt=dt)
-    if int(chunk) < 1:
-        raise ValueError(f"chunk = {chunk!r} is outside the accepted range [1, inf)")
+    check_int("chunk", chunk, 1)
+    if max_steps is not None:
+        check_int("max_steps", max_steps, 1)
     n = _zone_humps(road, n_humps, zone_length)
     road = dataclasses.replace(road, t_on=t_on, n_humps=n)
 

@@ -13,14 +13,14 @@ import numpy as np
 from ._comfort import METRICS, vibration_amplitude, vibration_bands, vibration_strength
 from ._iso2631 import iso2631_response
 
+__all__ = ["plot_comfort_vs_speed", "plot_vibration_histories", "plot_weightings"]
+
 
 def _figure(figsize):
     from matplotlib.figure import Figure
 
     fig = Figure(figsize=figsize)
     return fig, fig.subplots()
-
-__all__ = ["plot_comfort_vs_speed", "plot_vibration_histories", "plot_weightings"]
 
 
 def plot_comfort_vs_speed(data, metric: str | None = None, threshold: float | None = None, *,
@@ -56,8 +56,6 @@ def plot_comfort_vs_speed(data, metric: str | None = None, threshold: float | No
         speeds = np.asarray(data, dtype=float)
         values = np.asarray(values, dtype=float)
         unit = METRICS.get(metric, ("",))[0] if metric else ""
-        if metric is not None and metric not in METRICS:
-            unit = ""
     if ax is None:
         fig, ax = _figure((8, 4.2))
     else:
