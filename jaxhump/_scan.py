@@ -35,13 +35,13 @@ import numpy as np
 
 from ._road import HumpRoad
 from ._simulate import SolverError, _Config, _max_humps, initial_state, solve
-from ._validation import KMH_TO_MS, check_real, check_solver_options
+from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
 
 __all__ = ["load_scan", "save_scan", "scan_params", "scan_speeds"]
 
-_ROAD_ATTRS = ["h", "s1", "s2", "A", "sigma", "t_on", "n_humps", "corner_width", "rear_wheel"]
+_ROAD_ATTRS = [f.name for f in dataclasses.fields(HumpRoad)]
 
 
 class _Protocol(eqx.Module):
@@ -213,10 +213,11 @@ def scan_speeds(
         classify: add `motion` and `period` from `jaxhump.classify_scan`.
         lyapunov: add the Lyapunov exponent(s) `lyapunov (speed, exponent)` and their
             standard errors `lyapunov_stderr` from `jaxhump.lyapunov_spectrum`, run on from
-            each speed's last Poincare point (the classification then uses them).
+            each speed's last Poincare point with the scan's `smoothing` (the
+            classification then uses them).
         lyapunov_options: `n_periods` (length of the Lyapunov run in hump periods, default
             200, renormalised once a period) and keyword arguments of
-            `jaxhump.lyapunov_spectrum` (`k`, `rtol`, ...).
+            `jaxhump.lyapunov_spectrum` (`k`, `rtol`, ...); checked before the scan runs.
         progress: show a progress bar over chunks.
 
     Returns:
@@ -261,6 +262,8 @@ def scan_speeds(
         check_real("n_points", n_points, lo=2)
     if on_failure not in ("raise", "nan"):
         raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
+    if lyapunov:
+        _check_lyapunov_options(lyapunov_options or {})
     if np.asarray(road.width).ndim or np.asarray(vehicle.m_b).ndim:
         raise ValueError("scan_speeds takes one vehicle and one road (scalar fields)")
     x0s, x0_kind = _resolve_x0(vehicle, x0, speeds.size)
@@ -448,6 +451,26 @@ def _add_classification(ds):
     return ds
 
 
+# Set by the scan for each speed, so not accepted in `lyapunov_options`.
+_LYAPUNOV_FIXED = ("vector_field", "y0", "args", "t0", "t_end", "renorm_interval")
+
+
+def _check_lyapunov_options(options: dict) -> None:
+    """Refuse bad `lyapunov_options` before the scan is integrated, not after."""
+    import inspect
+
+    from ._lyapunov import lyapunov_spectrum
+
+    accepted = ["n_periods"] + [
+        name for name in inspect.signature(lyapunov_spectrum).parameters
+        if name not in _LYAPUNOV_FIXED
+    ]
+    unknown = sorted(set(options) - set(accepted))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in lyapunov_options; accepted: {accepted}")
+    check_int("lyapunov_options n_periods", options.get("n_periods", 200), 20)
+
+
 def _add_lyapunov(ds, vehicle, road, options, progress):
     """Exponents from each speed's last Poincare point on, over whole hump periods."""
     from tqdm.auto import tqdm
@@ -456,7 +479,7 @@ def _add_lyapunov(ds, vehicle, road, options, progress):
 
     opts = dict(options)
     n_periods = int(opts.pop("n_periods", 200))
-    check_real("lyapunov_options n_periods", n_periods, lo=20)
+    smoothing = float(ds.attrs["smoothing"])
     values, errors = [], []
     n = ds.speed.size
     for i in tqdm(range(n), desc="lyapunov", unit="speed", disable=not progress):
@@ -469,7 +492,8 @@ def _add_lyapunov(ds, vehicle, road, options, progress):
         period = float(ds.hump_period.values[i])
         t0 = float(ds.t_first.values[i]) + last * period
         args = ModelArgs(vehicle=vehicle, road=road,
-                         speed=jnp.asarray(float(ds.speed.values[i]) * KMH_TO_MS))
+                         speed=jnp.asarray(float(ds.speed.values[i]) * KMH_TO_MS),
+                         smoothing=smoothing)
         # One interval per hump period and the same count at every speed: one compilation.
         res = lyapunov_spectrum(vector_field, jnp.asarray(ds.poincare.values[i, last]), args,
                                 t0=t0, t_end=t0 + k * period, renorm_interval=period, **opts)
