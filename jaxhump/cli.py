@@ -10,6 +10,8 @@ import argparse
 import importlib
 import sys
 
+from ._simulate import SolverError
+
 # (module, attribute) of each subcommand's `register` function, in --help order.
 _SUBCOMMANDS = [
     ("jaxhump._cli_simulate", "register"),
@@ -40,6 +42,10 @@ def main(argv: list[str] | None = None) -> int:
     except (ValueError, FileNotFoundError) as err:
         print(f"jaxhump {args.command}: error: {err}", file=sys.stderr)
         return 2
+    except SolverError as err:
+        # A failed integration is a message for the user (raise max_steps, ...), not a trace.
+        print(f"jaxhump {args.command}: solver error: {err}", file=sys.stderr)
+        return 1
 
 
 if __name__ == "__main__":
