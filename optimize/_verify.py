@@ -85,7 +85,11 @@ def _scan_fn(problem: DesignProblem):
     dt = float(problem.dt)
     n_skip = round(t_a / dt)
     n_save = int(np.floor((t_b - t_a) / dt + 1e-9)) + 1
-    ts = jnp.asarray(dt * (n_skip + np.arange(n_save)))
+    # Saved from rest at t = 0, as the objective keeps them: the Wk filter has memory, so
+    # the window's weighted r.m.s. needs the record before it (a filter started at rest at
+    # t_start would read another metric than the one the search optimised).
+    ts = jnp.asarray(dt * np.arange(n_skip + n_save))
+    window = jnp.arange(n_skip + n_save) >= n_skip
     metric = problem.metric
 
     def one(x, vehicle, speed_ms, phase, cfg):
@@ -95,9 +99,9 @@ def _scan_fn(problem: DesignProblem):
         args = jaxhump.ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=0.0)
         acc = jax.vmap(jaxhump.vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
         if metric == "rms":
-            m = jaxhump.rms(acc)
+            m = jaxhump.rms(acc, where=window)
         else:
-            m = jaxhump.weighted_rms(acc, dt, weighting=metric)
+            m = jaxhump.weighted_rms(acc, dt, weighting=metric, where=window)
         ok = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
         return m, ok
 
