@@ -55,15 +55,15 @@ def _layout_json(problem, x) -> dict:
     return out
 
 
-def _merit(problem, evaluation, grad, ver: Verification, lyap) -> dict:
+def _merit(problem, grad, ver: Verification, lyap) -> dict:
     speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
     if lyap is None:
         lyap = np.full(len(speeds), np.nan)
     chaotic = [float(v) for v, lam in zip(speeds, lyap) if lam > 0.0]
     return {
-        "objective": evaluation["objective"],
-        "comfort_legal": evaluation["comfort"],
-        "discomfort_above_limit": evaluation["above"],
+        "objective": grad["objective"],
+        "comfort_legal": grad["comfort"],
+        "discomfort_above_limit": grad["above"],
         "gradient": [float(g) for g in grad["grad"]],
         "gradient_noise_ratio": grad["noise_ratio"],
         "gradient_reliable": bool(grad["noise_ratio"] < 0.5 and not chaotic),
@@ -134,11 +134,9 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
 
     summary = {
         "initial": dict(layout=_layout_json(problem, x0),
-                     **_merit(problem, obj.evaluate(x0), obj.gradient(x0), before,
-                              lyap(x0))),
+                     **_merit(problem, obj.gradient(x0), before, lyap(x0))),
         "optimised": dict(layout=_layout_json(problem, x1),
-                       **_merit(problem, obj.evaluate(x1), obj.gradient(x1), after,
-                                lyap(x1))),
+                       **_merit(problem, obj.gradient(x1), after, lyap(x1))),
         "search": {"starts": int(result.history["x"].shape[1]), "steps": int(steps),
                     "learning_rate": learning_rate, "best_start": result.best_start,
                     "best_step": result.best_step, "interrupted": result.interrupted,

@@ -52,7 +52,7 @@ def _check_bounds(name: str, bounds, lo: float, hi: float, unit: str, *, open_: 
 class DesignProblem:
     """A hump layout to design for comfort inside the legal speeds.
 
-    The objective (see `optimize.objective`) is, for the design `x` (width, duty and
+    The objective (see `optimize.Objective`) is, for the design `x` (width, duty and
     optionally height):
 
         J(x) = agg_{v in legal speeds} m(v; x) - above_weight * mean_{v just above} m(v; x)
