@@ -255,11 +255,11 @@ def scan_speeds(
     check_real("speeds_kmh", speeds, lo=0.0, lo_open=True, unit="km/h")
     check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
     check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
-    check_real("samples_per_period", samples_per_period, lo=1)
-    check_real("chunk_size", chunk_size, lo=1)
+    check_int("samples_per_period", samples_per_period, 1)
+    check_int("chunk_size", chunk_size, 1)
     check_solver_options(rtol=rtol, atol=atol, smoothing=smoothing, dt=dt)
     if n_points is not None:
-        check_real("n_points", n_points, lo=2)
+        check_int("n_points", n_points, 2)
     if on_failure not in ("raise", "nan"):
         raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
     if lyapunov:
@@ -294,7 +294,7 @@ def scan_speeds(
                            s, wheelbase)
     if max_steps is None:
         max_steps = int(20000 * seg) + 4096
-    check_real("max_steps", max_steps, lo=1)
+    check_int("max_steps", max_steps, 1)
     if solver is None:
         from ._solvers import RK4
 

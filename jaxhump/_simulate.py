@@ -14,7 +14,7 @@ from jaxtyping import Array, Float
 
 from ._road import HumpRoad
 from ._solvers import RK4
-from ._validation import KMH_TO_MS, check_real, check_solver_options, is_traced
+from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options, is_traced
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -204,6 +204,10 @@ def simulate(
     check_real("t0", t0, hi=float(t_end) if not is_traced(t_end) else None, hi_open=True, unit="s")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
     check_solver_options(rtol=rtol, atol=atol, smoothing=smoothing, dt=dt)
+    if max_steps is not None:
+        check_int("max_steps", max_steps, 1)
+    if max_humps is not None:
+        check_int("max_humps", max_humps, 0)
     if not isinstance(vehicle, Vehicle):
         raise TypeError(f"vehicle must be a jaxhump.Vehicle, got {type(vehicle).__name__}")
     if not isinstance(road, HumpRoad):

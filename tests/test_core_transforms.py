@@ -144,6 +144,8 @@ SIM_CASES = [
     (dict(rtol=0.0), r"rtol = 0 is outside the accepted range \(0, inf\)"),
     (dict(ts=[0.0, 0.5, 0.2]), r"ts must be non-decreasing"),
     (dict(ts=[0.0, 0.5, 1.5]), r"ts = 1.5 \(in an array of shape \(3,\)\) s is outside .*\[0, 1\]"),
+    (dict(max_steps=0), r"max_steps = 0 is outside the accepted range: an integer >= 1"),
+    (dict(max_humps=2.5), r"max_humps = 2.5 is outside the accepted range: an integer >= 0"),
 ]
 
 

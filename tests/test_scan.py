@@ -110,6 +110,7 @@ def test_plots(scan, model):
         ({"x0": "rest"}, "x0"),
         ({"on_failure": "ignore"}, "on_failure"),
         ({"chunk_size": 0}, "chunk_size = 0"),
+        ({"samples_per_period": 1.5}, "samples_per_period = 1.5 .* an integer >= 1"),
         # Refused before the scan is integrated, not after it.
         ({"lyapunov": True, "lyapunov_options": {"n_periods": 5}}, "n_periods = 5"),
         ({"lyapunov": True, "lyapunov_options": {"t_end": 3.0}}, r"unknown key\(s\) \['t_end'\]"),
