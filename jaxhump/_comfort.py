@@ -325,6 +325,16 @@ def _scan_chunk(vehicle, road, speeds_ms, ts, cfg, window, x_seat, dt):
     return jax.vmap(one)(speeds_ms)
 
 
+def _check_increasing(speeds: np.ndarray) -> None:
+    bad = np.flatnonzero(np.diff(speeds) <= 0)
+    if bad.size:
+        i = int(bad[0])
+        raise ValueError(
+            f"speeds_kmh must be strictly increasing, but speeds_kmh[{i + 1}] = "
+            f"{speeds[i + 1]:g} km/h follows {speeds[i]:g} km/h"
+        )
+
+
 def comfort_vs_speed(
     vehicle: Vehicle,
     road: HumpRoad,
@@ -396,8 +406,7 @@ def comfort_vs_speed(
     if speeds.size == 0:
         raise ValueError("speeds_kmh is empty; give at least one speed in km/h")
     check_real("speeds_kmh", speeds, lo=0.0, lo_open=True, unit="km/h")
-    if speeds.size > 1 and np.any(np.diff(speeds) <= 0):
-        raise ValueError("speeds_kmh must be strictly increasing")
+    _check_increasing(speeds)
     if metric not in METRICS:
         raise ValueError(f"metric = {metric!r} is not one of {list(METRICS)}")
     if window not in WINDOWS:
@@ -535,8 +544,7 @@ def vibration_bands(speeds_kmh, values, threshold) -> list[Band]:
     check_real("speeds_kmh", s, unit="km/h")
     check_real("values", y)
     check_real("threshold", threshold)
-    if np.any(np.diff(s) <= 0):
-        raise ValueError("speeds_kmh must be strictly increasing")
+    _check_increasing(s)
     thr = float(threshold)
     above = y > thr
 
