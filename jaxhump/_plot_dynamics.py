@@ -165,16 +165,16 @@ def plot_motion_panel(vehicle, road, speed_kmh: float, *, t_end: float,
         ...                                      t_end=4.0, t_transient=2.0)
     """
     from ._simulate import simulate
-    from ._validation import KMH_TO_MS, check_real
+    from ._validation import KMH_TO_MS, check_int, check_real
 
     check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
     check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
     check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
-    check_real("samples_per_period", samples_per_period, lo=4)
+    check_int("samples_per_period", samples_per_period, 4)
     period = float(road.hump_period(float(speed_kmh) * KMH_TO_MS))
     t_on = float(road.t_on)
-    t_first = t_on + np.ceil((max(t_transient, 0.0) - t_on) / period - 1e-9) * period
-    t_first = max(t_first, t_on + np.ceil(-t_on / period - 1e-9) * period)
+    # The first multiple of the period locked to the road at or after t_transient (>= 0).
+    t_first = t_on + np.ceil((float(t_transient) - t_on) / period - 1e-9) * period
     ts = strobe_times(period, t_first, float(t_end), int(samples_per_period))
     res = simulate(vehicle, road, speed_kmh, float(ts[-1]), ts=ts, x0=x0, **simulate_kw)
     fig = plot_trajectory_panel(res, t_transient=t_first, origin=t_on, nperseg=nperseg,

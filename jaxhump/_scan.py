@@ -273,9 +273,8 @@ def scan_speeds(
     t_on = float(road.t_on)
     v_ms = speeds * KMH_TO_MS
     period = s / v_ms
-    t_start = max(float(t_transient), 0.0)
-    m_first = np.ceil((t_start - t_on) / period - 1e-9)
-    m_first = np.maximum(m_first, np.ceil(-t_on / period - 1e-9))
+    # t_transient >= 0 (checked), so the first point is also at or after t = 0.
+    m_first = np.ceil((float(t_transient) - t_on) / period - 1e-9)
     t_first = t_on + m_first * period
     counts = np.floor((float(t_end) - t_first) / period + 1e-9).astype(int) + 1
     if n_points is not None:
