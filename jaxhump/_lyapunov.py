@@ -27,7 +27,7 @@ from jaxtyping import Array, Float
 
 from ._simulate import SolverError, _max_humps
 from ._solvers import RK4
-from ._validation import check_int, check_real, is_traced
+from ._validation import check_int, check_real, check_solver_options, is_traced
 from ._vector_field import ModelArgs
 
 __all__ = ["LyapunovResult", "lyapunov_exponents", "lyapunov_spectrum"]
@@ -231,8 +231,7 @@ def lyapunov_spectrum(
     if renorm_interval is None:
         renorm_interval = span / 1000.0
     check_real("renorm_interval", renorm_interval, lo=0.0, hi=averaging, lo_open=True, unit="s")
-    check_real("rtol", rtol, lo=0.0, lo_open=True)
-    check_real("atol", atol, lo=0.0, lo_open=True)
+    check_solver_options(rtol=rtol, atol=atol)
     if dt is not None:
         check_real("dt", dt, lo=0.0, hi=float(renorm_interval), lo_open=True, unit="s")
     check_int("n_batches", n_batches, 2)
