@@ -8,11 +8,17 @@ from ._params_io import add_param_arguments, params_from_args
 
 
 def register(sub) -> None:
-    p = sub.add_parser("simulate", help="simulate one speed and plot the response")
+    p = sub.add_parser(
+        "simulate", help="simulate one speed and plot the response",
+        description="Integrate the half-vehicle at one --speed from x0 at t = 0 to --t-end, "
+        "write response_<speed>kmh.png (heave, pitch, wheels, body acceleration) and "
+        "response_<speed>kmh.npz (ts, ys, body_acc, speed_kmh) to --out, and print the "
+        "RMS body acceleration.",
+    )
     p.add_argument("--speed", type=float, default=54.0, help="speed, km/h (default 54)")
     p.add_argument("--t-end", type=float, default=10.0, help="simulated time, s (default 10)")
     p.add_argument("--x0", choices=["equilibrium", "seed"], default="equilibrium",
-                   help="initial condition (default: static equilibrium)")
+                   help="initial condition (default: static equilibrium; seed: eq. 14)")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     add_param_arguments(p)
     p.set_defaults(func=run)
@@ -23,7 +29,10 @@ def run(args) -> int:
 
     from ._plot_response import plot_response
     from ._simulate import simulate
+    from ._validation import check_real
 
+    check_real("--speed", args.speed, lo=0.0, lo_open=True, unit="km/h")
+    check_real("--t-end", args.t_end, lo=0.0, lo_open=True, unit="s")
     vehicle, road = params_from_args(args)
     res = simulate(vehicle, road, args.speed, args.t_end, x0=args.x0)
     out = Path(args.out)
