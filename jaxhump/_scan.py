@@ -482,7 +482,6 @@ def _add_lyapunov(ds, vehicle, road, options, progress):
     values, errors = [], []
     n = ds.speed.size
     for i in tqdm(range(n), desc="lyapunov", unit="speed", disable=not progress):
-        k = n_periods
         if ds.failed.values[i]:
             values.append(np.full(opts.get("k", 1), np.nan))
             errors.append(np.full(opts.get("k", 1), np.nan))
@@ -495,7 +494,8 @@ def _add_lyapunov(ds, vehicle, road, options, progress):
                          smoothing=smoothing)
         # One interval per hump period and the same count at every speed: one compilation.
         res = lyapunov_spectrum(vector_field, jnp.asarray(ds.poincare.values[i, last]), args,
-                                t0=t0, t_end=t0 + k * period, renorm_interval=period, **opts)
+                                t0=t0, t_end=t0 + n_periods * period, renorm_interval=period,
+                                **opts)
         values.append(np.asarray(res.exponents))
         errors.append(np.asarray(res.stderr))
     ds["lyapunov"] = (("speed", "exponent"), np.stack(values), {
