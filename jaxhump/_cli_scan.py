@@ -10,8 +10,8 @@ from ._params_io import add_param_arguments, params_from_args
 def register(sub) -> None:
     p = sub.add_parser(
         "scan", help="scan a speed range: Poincare points, bifurcation diagrams, motion classes",
-        description="Scan speeds v_min..v_max every --step km/h: integrate each speed from x0 "
-        "at t = 0 to --t-end, keep the states at multiples of the hump period after "
+        description="Scan speeds from --v-min to --v-max every --step km/h: integrate each "
+        "speed from x0 at t = 0 to --t-end, keep the states at multiples of the hump period after "
         "--t-transient, classify the motion, write scan.nc and PNG figures to --out and "
         "print the speed regions of each class.",
     )
@@ -28,9 +28,11 @@ def register(sub) -> None:
     p.add_argument("--chunk-size", type=int, default=16,
                    help="speeds integrated together (default 16)")
     p.add_argument("--lyapunov", action="store_true",
-                   help="also compute the largest Lyapunov exponent at each speed (slower)")
+                   help="also compute the largest Lyapunov exponent at each speed, run on "
+                   "from its last Poincare point (slower); the motion classes then use it")
     p.add_argument("--lyapunov-periods", type=int, default=200,
-                   help="length of each Lyapunov run, hump periods (default 200)")
+                   help="length of each Lyapunov run, hump periods, >= 20 (default 200; "
+                   "used with --lyapunov)")
     p.add_argument("--panels", type=float, nargs="*", default=[], metavar="KMH",
                    help="also draw the phase portrait / Poincare map / spectrum at these speeds")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
