@@ -180,8 +180,9 @@ def _weights(where, shape):
 
 def _safe_root(x, power: float):
     # x**power with a finite gradient at x = 0 (a zero signal has zero r.m.s. and zero slope).
+    # A NaN (a non-finite signal under jit, or an empty window's 0 / 0) stays NaN, not 0.
     pos = x > 0.0
-    return jnp.where(pos, jnp.where(pos, x, 1.0) ** power, 0.0)
+    return jnp.where(pos, jnp.where(pos, x, 1.0) ** power, jnp.where(x == 0.0, 0.0, jnp.nan))
 
 
 def rms(signal, *, where=None) -> Float[Array, "..."]:

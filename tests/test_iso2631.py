@@ -179,3 +179,10 @@ def test_comfort_label_overlap_rules():
 def test_bad_inputs_raise(call):
     with pytest.raises(ValueError):
         call()
+
+
+def test_non_finite_signal_and_empty_window_give_nan_not_zero():
+    x = jnp.ones(100)
+    assert np.isnan(float(jax.jit(jaxhump.rms)(x.at[3].set(jnp.nan))))
+    assert np.isnan(float(jaxhump.rms(x, where=jnp.zeros(100))))
+    assert float(jaxhump.rms(jnp.zeros(100))) == 0.0
