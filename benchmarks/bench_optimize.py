@@ -1,7 +1,7 @@
 """Cost of the design objective's gradient and of a whole search, beside their baselines.
 
 Prints, in one run on the demo's problem (seed vehicle, 6 legal + 3 above-limit speeds,
-2 start phases, 1.5 s windows at dt = 1 ms):
+2 start phases, 1.5 s records with the metric over 0.5-1.5 s, RK4 at dt = 1 ms):
 - one objective evaluation (baseline) and one gradient, forward mode (the default) and
   reverse mode (diffrax's checkpointed adjoint), and their ratios (target: at most 4x);
 - central finite differences over the design variables (2 n_vars evaluations) as the
