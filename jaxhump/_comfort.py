@@ -509,7 +509,8 @@ class Band(tuple):
         return f"Band({lo}, {hi})"
 
     def describe(self) -> str:
-        """Text like `50.61 < v < 62.03 km/h` (with "at least/most" for open ends)."""
+        """Text like `50.6 < v, v < 62.0 km/h`; an open end reads `v <= 10.0 (grid start)`
+        or `v >= 90.0 (grid end)` (the band goes on past the scanned grid)."""
         lo = f"v <= {self[0]:.1f} (grid start)" if self.open_low else f"{self[0]:.1f} < v"
         hi = f"v >= {self[1]:.1f} (grid end)" if self.open_high else f"v < {self[1]:.1f}"
         return f"{lo}, {hi} km/h"
