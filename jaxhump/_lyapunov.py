@@ -26,7 +26,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._simulate import SolverError, _max_humps
-from ._solvers import RK4
+from ._solvers import default_solver
 from ._validation import check_int, check_real, check_solver_options, is_traced
 from ._vector_field import ModelArgs
 
@@ -284,7 +284,7 @@ def lyapunov_spectrum(
                 float(np.min(np.asarray(road.width))), float(np.max(np.asarray(veh.wheelbase))),
             )
     if solver is None:
-        solver = RK4() if dt is not None else diffrax.Dopri8()
+        solver = default_solver(dt)
     cfg = _Config(
         k=int(k), n_transient=n_transient, solver=solver,
         rtol=float(rtol), atol=float(atol), dt=None if dt is None else float(dt),

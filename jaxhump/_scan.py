@@ -35,6 +35,7 @@ import numpy as np
 
 from ._road import HumpRoad
 from ._simulate import SolverError, _Config, _max_humps, initial_state, solve
+from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
@@ -295,9 +296,7 @@ def scan_speeds(
         max_steps = int(20000 * seg) + 4096
     check_int("max_steps", max_steps, 1)
     if solver is None:
-        from ._solvers import RK4
-
-        solver = RK4() if dt is not None else diffrax.Dopri8()
+        solver = default_solver(dt)
     cfg = _Config(
         solver=solver, rtol=float(rtol), atol=float(atol), dt=None if dt is None else float(dt),
         max_steps=int(max_steps), max_humps=int(max_humps), smoothing=float(smoothing),

@@ -13,7 +13,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._road import HumpRoad
-from ._solvers import RK4
+from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options, is_traced
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
@@ -240,7 +240,7 @@ def simulate(
     if max_steps is None:
         max_steps = int(20000 * max(span, 0.2)) + 4096
     if solver is None:
-        solver = RK4() if dt is not None else diffrax.Dopri8()
+        solver = default_solver(dt)
     cfg = _Config(
         solver=solver, rtol=float(rtol), atol=float(atol), dt=None if dt is None else float(dt),
         max_steps=int(max_steps), max_humps=int(max_humps), smoothing=float(smoothing),

@@ -8,7 +8,7 @@ from typing import ClassVar
 import diffrax
 import numpy as np
 
-__all__ = ["RK4"]
+__all__ = ["RK4", "default_solver"]
 
 _rk4_tableau = diffrax.ButcherTableau(
     a_lower=(np.array([0.5]), np.array([0.0, 0.5]), np.array([0.0, 0.0, 1.0])),
@@ -33,3 +33,8 @@ class RK4(diffrax.AbstractERK):
     def order(self, terms):
         del terms
         return 4
+
+
+def default_solver(dt: float | None) -> diffrax.AbstractSolver:
+    """The solver used when none is given: `RK4` with a fixed step `dt`, else `Dopri8`."""
+    return RK4() if dt is not None else diffrax.Dopri8()
