@@ -113,6 +113,8 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
         >>> sorted(rep.summary["optimised"]["layout"])[:2]
         ['duty', 'height_m']
     """
+    import matplotlib.pyplot as plt
+
     from ._plots import plot_metric_vs_speed, plot_search_path
 
     out = Path(out_dir)
@@ -147,10 +149,11 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     }
     (out / "design.json").write_text(json.dumps(summary, indent=2))
     files = [out / "design.json", out / "history.npz"]
-    fig = plot_metric_vs_speed(problem, before, after, x0, x1)
-    fig.savefig(out / "metric_vs_speed.png", dpi=120)
-    fig = plot_search_path(problem, result, W, D, J)
-    fig.savefig(out / "search_path.png", dpi=120)
+    # The figures are pyplot's: closed once written, so repeated designs do not pile up.
+    for fig, name in ((plot_metric_vs_speed(problem, before, after, x0, x1), "metric_vs_speed"),
+                      (plot_search_path(problem, result, W, D, J), "search_path")):
+        fig.savefig(out / f"{name}.png", dpi=120)
+        plt.close(fig)
     files += [out / "metric_vs_speed.png", out / "search_path.png"]
     return DesignReport(problem=problem, result=result, before=before, after=after,
                         summary=summary, files=files)
