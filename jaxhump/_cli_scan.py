@@ -87,7 +87,8 @@ def run(args) -> int:
         plt.close(fig)
     for v in args.panels:
         fig, _ = plot_motion_panel(vehicle, road, v, t_end=args.t_end,
-                                   t_transient=args.t_transient, x0=args.x0)
+                                   t_transient=args.t_transient, x0=args.x0,
+                                   rtol=args.rtol, atol=args.atol)
         written.append(out / f"panel_{v:g}kmh.png")
         fig.savefig(written[-1], dpi=110)
         plt.close(fig)
