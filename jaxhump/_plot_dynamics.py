@@ -84,7 +84,8 @@ def plot_trajectory_panel(result, *, t_transient: float = 0.0, origin: float = 0
     """Phase portrait, Poincare map and power spectrum of one trajectory (Figs. 5-7).
 
     Args:
-        result: a `SimulationResult` with uniformly spaced save times (e.g. `strobe_times`).
+        result: a `SimulationResult` with uniformly spaced save times (as
+            `plot_motion_panel` saves them).
         t_transient: time before which the trajectory is not shown, s.
         origin: time at which the road's phase is zero, s (the road's `t_on`).
         nperseg: Welch segment length in samples (default from `power_spectrum`).
