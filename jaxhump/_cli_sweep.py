@@ -37,7 +37,8 @@ def register(sub) -> None:
     p.add_argument("--max-chunks", type=int, default=None,
                    help="stop after this many new chunks (resume later)")
     p.add_argument("--metrics", nargs="+", default=None, metavar="NAME",
-                   help="stored metrics: rms_acc p2p_disp [wk_rms] (default rms_acc p2p_disp)")
+                   help="stored metrics, any of rms_acc (m/s^2), p2p_disp (m), wk_rms (ISO 2631-1 "
+                   "Wk-weighted, m/s^2) (default rms_acc p2p_disp)")
     p.add_argument("--t-end", type=float, default=None, help="simulated time per point, s (20)")
     p.add_argument("--t-transient", type=float, default=None,
                    help="start of the metrics' window, s (10)")
@@ -49,7 +50,8 @@ def register(sub) -> None:
     p.add_argument("--max-steps", type=int, default=None, help="solver step limit per point")
     p.add_argument("--x0", choices=["equilibrium", "seed"], default=None,
                    help="initial condition (default: static equilibrium)")
-    p.add_argument("--metric", default=None, help="metric of the maps (default: the first)")
+    p.add_argument("--metric", default=None,
+                   help="metric of the maps, one of the stored --metrics (default: the first)")
     p.add_argument("--v-min", type=float, default=None,
                    help="lowest legal speed for the maps, km/h")
     p.add_argument("--v-limit", type=float, default=None, help="speed limit for the maps, km/h")
