@@ -273,7 +273,7 @@ def running_rms(signal, dt: float, tau: float = 1.0) -> Float[Array, "... n"]:
 
 def mtvv(signal, dt: float, weighting: str | None = "Wk", *, tau: float = 1.0,
          where=None) -> Float[Array, "..."]:
-    """Maximum transient vibration value: the largest weighted running r.m.s. (ISO 2631-1 6.3.2).
+    """Maximum transient vibration value: the largest weighted running r.m.s. (ISO 2631-1 6.3.1).
 
     Args:
         signal: acceleration, m/s^2, shape (..., n), sampled every `dt` s.
@@ -297,7 +297,7 @@ def mtvv(signal, dt: float, weighting: str | None = "Wk", *, tau: float = 1.0,
 
 
 def vdv(signal, dt: float, weighting: str | None = "Wk", *, where=None) -> Float[Array, "..."]:
-    """Fourth-power vibration dose value `(integral a_w^4 dt)^(1/4)` (ISO 2631-1 eq. 5).
+    """Fourth-power vibration dose value `(integral a_w^4 dt)^(1/4)` (ISO 2631-1 6.3.2, eq. 5).
 
     Args:
         signal: acceleration, m/s^2, shape (..., n), sampled every `dt` s.
