@@ -12,6 +12,7 @@ import numpy as np
 
 from ._comfort import METRICS, vibration_amplitude, vibration_bands, vibration_strength
 from ._iso2631 import iso2631_response
+from ._validation import check_real
 
 __all__ = ["plot_comfort_vs_speed", "plot_vibration_histories", "plot_weightings"]
 
@@ -131,6 +132,10 @@ def plot_vibration_histories(results, t_on: float | None = 2.0, *, title: str | 
 def plot_weightings(weightings=("Wk", "We", "Wd"), f_min: float = 0.1, f_max: float = 400.0):
     """Magnitude of ISO 2631-1 weightings against frequency (log-log).
 
+    Args:
+        weightings: names from `WEIGHTINGS` ("Wk", "We", "Wd", "Wc", "Wj").
+        f_min, f_max: frequency range, Hz, 0 < f_min < f_max.
+
     Returns:
         The matplotlib Figure.
 
@@ -138,6 +143,8 @@ def plot_weightings(weightings=("Wk", "We", "Wd"), f_min: float = 0.1, f_max: fl
         >>> import jaxhump
         >>> fig = jaxhump.plot_weightings()
     """
+    check_real("f_min", f_min, lo=0.0, lo_open=True, unit="Hz")
+    check_real("f_max", f_max, lo=float(f_min), lo_open=True, unit="Hz")
     f = np.logspace(np.log10(f_min), np.log10(f_max), 400)
     fig, ax = _figure((7, 4))
     for w in weightings:
