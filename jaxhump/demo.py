@@ -42,11 +42,13 @@ def main(argv=None) -> int:
     rep = optimize.design(problem, args.out, starts=3, steps=args.steps, learning_rate=0.2,
                           map_size=(9, 7))
     s = rep.summary
+    # The band just above the limit that the objective penalises, (v_limit, v_limit + span].
+    above_band = f"{problem.v_limit:g}-{problem.v_limit + problem.above_span:g}"
     for name in ("initial", "optimised"):
         lay, ver = s[name]["layout"], s[name]["verification"]
         bands = ", ".join(f"{lo:.1f}-{hi:.1f}" for lo, hi in ver["bands_kmh"]) or "none"
         print(f"{name:9s}: s = {lay['width_m']:.3f} m, duty = {lay['duty']:.3f}: worst legal "
-              f"{ver['worst_legal']:.3f} m/s^2, mean 50-60 km/h {ver['above_limit_mean']:.3f} "
+              f"{ver['worst_legal']:.3f} m/s^2, mean {above_band} km/h {ver['above_limit_mean']:.3f} "
               f"m/s^2, bands {bands} km/h")
     print(f"verdict: {s['verdict']}")
     print(f"wrote {', '.join(str(f) for f in rep.files)} in {time.perf_counter() - t0:.0f} s")
