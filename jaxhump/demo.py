@@ -48,8 +48,8 @@ def main(argv=None) -> int:
         lay, ver = s[name]["layout"], s[name]["verification"]
         bands = ", ".join(f"{lo:.1f}-{hi:.1f}" for lo, hi in ver["bands_kmh"]) or "none"
         print(f"{name:9s}: s = {lay['width_m']:.3f} m, duty = {lay['duty']:.3f}: worst legal "
-              f"{ver['worst_legal']:.3f} m/s^2, mean {above_band} km/h {ver['above_limit_mean']:.3f} "
-              f"m/s^2, bands {bands} km/h")
+              f"{ver['worst_legal']:.3f} m/s^2, mean {above_band} km/h "
+              f"{ver['above_limit_mean']:.3f} m/s^2, bands {bands} km/h")
     print(f"verdict: {s['verdict']}")
     print(f"wrote {', '.join(str(f) for f in rep.files)} in {time.perf_counter() - t0:.0f} s")
     return 0
