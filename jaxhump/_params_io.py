@@ -78,4 +78,9 @@ def params_from_args(args, road_defaults: dict | None = None) -> tuple[Vehicle, 
     road_kw.update(_parse_pairs(args.road, "--road"))
     _check_keys(vehicle_kw, _VEHICLE_FIELDS, "vehicle parameters")
     _check_keys(road_kw, _ROAD_FIELDS, "road parameters")
+    # Named here: the fields' converters would only say "could not convert string to float".
+    for where, kw in (("vehicle", vehicle_kw), ("road", road_kw)):
+        for key, value in kw.items():
+            if key != "rear_wheel" and value is not None and not isinstance(value, (int, float)):
+                raise ValueError(f"{where} parameter {key} = {value!r} is not a number")
     return Vehicle(**vehicle_kw), HumpRoad(**road_kw)

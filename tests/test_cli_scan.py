@@ -49,6 +49,8 @@ def test_params_file_and_overrides(tmp_path, capsys):
         (["--t-transient", "2"], "--t-transient = 2"),
         (["--params", "no_such_file.toml"], "does not exist"),
         (["--vehicle", "m_x=3"], "unknown key"),
+        (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
+        (["--road", "n_humps=inf"], "HumpRoad.n_humps = inf is outside the accepted range"),
     ],
 )
 def test_bad_arguments(tmp_path, capsys, extra, match):
