@@ -51,7 +51,7 @@ def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
     """Resolve an initial condition: "equilibrium" (zero state), "seed" (eq. 14) or an array."""
     if isinstance(x0, str):
         if x0 == "equilibrium":
-            return jnp.zeros(8, dtype=float) * vehicle.m_b
+            return jnp.zeros(8, dtype=float)
         if x0 == "seed":
             return vehicle.seed_initial_state()
         raise ValueError(
