@@ -37,8 +37,16 @@ from ._iso2631 import (
     vdv,
 )
 from ._road import HumpRoad
-from ._simulate import SimulationResult, SolverError, _Config, _max_humps, simulate, solve
-from ._solvers import RK4
+from ._simulate import (
+    SimulationResult,
+    SolverError,
+    _Config,
+    _max_humps,
+    default_max_steps,
+    simulate,
+    solve,
+)
+from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
@@ -429,9 +437,9 @@ def comfort_vs_speed(
     ts = jnp.arange(steps + 1, dtype=float) * dt_save
     t_end = float(ts[-1])
     if max_steps is None:
-        max_steps = int(20000 * max(t_end, 0.2)) + 4096
+        max_steps = default_max_steps(t_end)
     cfg = _Config(
-        solver=RK4() if dt is not None else diffrax.Dopri8(), rtol=float(rtol), atol=float(atol),
+        solver=default_solver(dt), rtol=float(rtol), atol=float(atol),
         dt=None if dt is None else float(dt), max_steps=int(max_steps),
         max_humps=_max_humps(float(v_ms.max()), 0.0, t_end, float(road.width),
                              float(vehicle.wheelbase)),

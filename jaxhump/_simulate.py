@@ -73,6 +73,15 @@ def _max_humps(speed_ms, t0, t1, s, wheelbase) -> int:
     return 1 << (need - 1).bit_length()
 
 
+def default_max_steps(span: float) -> int:
+    """The step limit used when none is given: about 20000 steps per simulated second.
+
+    Args:
+        span: simulated time, s.
+    """
+    return int(20000 * max(span, 0.2)) + 4096
+
+
 class _Config(eqx.Module):
     """Static numerical settings of one solve."""
 
@@ -238,7 +247,7 @@ def simulate(
             )
     span = float(t_end) - float(t0) if not is_traced(t_end, t0) else 20.0
     if max_steps is None:
-        max_steps = int(20000 * max(span, 0.2)) + 4096
+        max_steps = default_max_steps(span)
     if solver is None:
         solver = default_solver(dt)
     cfg = _Config(

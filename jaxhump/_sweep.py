@@ -46,8 +46,8 @@ from jax.sharding import PartitionSpec as P
 
 from ._iso2631 import rms, weighted_rms
 from ._road import HumpRoad
-from ._simulate import _Config, _max_humps, initial_state, solve
-from ._solvers import RK4
+from ._simulate import _Config, _max_humps, default_max_steps, initial_state, solve
+from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_real, check_solver_options
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
@@ -487,10 +487,10 @@ def _prepare(job: dict, n_lanes: int, shard: bool):
     window = ts >= settings.t_transient - 1e-9 * settings.dt_save
     span = st["t_end"]
     cfg = _Config(
-        solver=RK4() if st["dt"] is not None else diffrax.Dopri8(),
+        solver=default_solver(st["dt"]),
         rtol=float(st["rtol"]), atol=float(st["atol"]),
         dt=None if st["dt"] is None else float(st["dt"]),
-        max_steps=int(st["max_steps"] or int(20000 * max(span, 0.2)) + 4096),
+        max_steps=int(st["max_steps"] or default_max_steps(span)),
         max_humps=int(job["max_humps"]), smoothing=0.0,
         adjoint=diffrax.RecursiveCheckpointAdjoint(),
     )
