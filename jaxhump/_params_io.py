@@ -9,10 +9,26 @@ from pathlib import Path
 from ._road import HumpRoad
 from ._vehicle import Vehicle
 
-__all__ = ["load_params", "add_param_arguments", "params_from_args"]
+__all__ = ["read_toml", "load_params", "add_param_arguments", "params_from_args"]
 
 _VEHICLE_FIELDS = [f.name for f in dataclasses.fields(Vehicle)]
 _ROAD_FIELDS = [f.name for f in dataclasses.fields(HumpRoad)]
+
+
+def read_toml(path, what: str = "parameter file") -> dict:
+    """Read a TOML file, naming it as `what` in the errors.
+
+    Raises:
+        FileNotFoundError: the file does not exist.
+        ValueError: the file is not valid TOML.
+    """
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"{what} {str(path)!r} does not exist")
+    try:
+        return tomllib.loads(path.read_text())
+    except tomllib.TOMLDecodeError as err:
+        raise ValueError(f"{what} {str(path)!r} is not valid TOML: {err}") from None
 
 
 def load_params(path) -> dict:
@@ -22,14 +38,7 @@ def load_params(path) -> dict:
         FileNotFoundError: the file does not exist.
         ValueError: the file is not valid TOML (its keys are checked by `params_from_args`).
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"parameter file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"parameter file {str(path)!r} is not valid TOML: {err}") from None
-    return data
+    return read_toml(path, "parameter file")
 
 
 def _check_keys(table: dict, allowed, where: str):

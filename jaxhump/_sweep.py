@@ -32,7 +32,6 @@ import hashlib
 import itertools
 import json
 import math
-import tomllib
 import warnings
 from collections.abc import Callable, Mapping, Sequence
 from pathlib import Path
@@ -45,6 +44,7 @@ import numpy as np
 from jax.sharding import PartitionSpec as P
 
 from ._iso2631 import rms, weighted_rms
+from ._params_io import read_toml
 from ._road import HumpRoad
 from ._simulate import _Config, _max_humps, default_max_steps, initial_state, solve
 from ._solvers import default_solver
@@ -315,13 +315,7 @@ def load_sweep_config(path) -> dict:
     Example:
         >>> cfg = load_sweep_config("sweep.toml")  # doctest: +SKIP
     """
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"sweep configuration {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"sweep configuration {str(path)!r} is not valid TOML: {err}") from None
+    data = read_toml(path, "sweep configuration")
     tables = ("grid", "sweep", "vehicle", "road")
     unknown = sorted(set(data) - set(tables))
     if unknown:

@@ -2,9 +2,6 @@
 
 from __future__ import annotations
 
-import tomllib
-from pathlib import Path
-
 _SEARCH_KEYS = ("starts", "steps", "learning_rate", "seed", "step_kmh", "lyapunov")
 
 
@@ -54,13 +51,9 @@ def register(sub) -> None:
 
 
 def _config(path) -> dict:
-    path = Path(path)
-    if not path.is_file():
-        raise FileNotFoundError(f"design file {str(path)!r} does not exist")
-    try:
-        data = tomllib.loads(path.read_text())
-    except tomllib.TOMLDecodeError as err:
-        raise ValueError(f"design file {str(path)!r} is not valid TOML: {err}") from None
+    from jaxhump._params_io import read_toml
+
+    data = read_toml(path, "design file")
     unknown = sorted(set(data) - {"design"})
     if unknown:
         raise ValueError(f"unknown table(s) {unknown} in {path}; accepted: ['design']")
