@@ -44,11 +44,10 @@ from ._simulate import (
     _max_humps,
     default_max_steps,
     simulate,
-    solve,
+    solve_with_accelerations,
 )
 from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_int, check_real, check_solver_options
-from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -322,13 +321,12 @@ def _metrics(ys, body_acc, pitch_acc, mask, dt, x_seat):
 def _scan_chunk(vehicle, road, speeds_ms, ts, cfg, window, x_seat, dt):
     def one(v):
         y0 = jnp.zeros(8, dtype=float)
-        ys, result, _ = solve(vehicle, road, v, y0, ts[0], ts, cfg)
-        args = ModelArgs(vehicle=vehicle, road=road, speed=v, smoothing=cfg.smoothing)
-        dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)
-        ok = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
+        ys, body_acc, pitch_acc, ok, _, _ = solve_with_accelerations(
+            vehicle, road, v, y0, ts[0], ts, cfg
+        )
         t_in, t_out = _zone_times(road, vehicle.wheelbase, v)
         mask = _window_mask(ts, jnp.maximum(t_in, 0.0), t_out, window)
-        return _metrics(ys, dys[:, 1], dys[:, 3], mask, dt, x_seat), ok
+        return _metrics(ys, body_acc, pitch_acc, mask, dt, x_seat), ok
 
     return jax.vmap(one)(speeds_ms)
 

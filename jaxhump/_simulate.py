@@ -129,13 +129,33 @@ def solve(vehicle, road, speed_ms, y0, t0, ts, cfg: _Config):
     return sol.ys, sol.result, sol.stats["num_accepted_steps"]
 
 
-@eqx.filter_jit
-def _simulate_core(vehicle, road, speed_ms, y0, t0, ts, cfg):
+def solve_with_accelerations(vehicle, road, speed_ms, y0, t0, ts, cfg):
+    """As `solve`, plus the body's accelerations from the vector field and a success flag.
+
+    Returns:
+        `(ys, body_acc, pitch_acc, ok, result, num_steps)`: states (n, 8); body vertical
+        (m/s^2) and pitch (rad/s^2) accelerations (n,); True when the solver succeeded and
+        every state and acceleration is finite; the diffrax result; accepted steps.
+    """
     ys, result, num_steps = solve(vehicle, road, speed_ms, y0, t0, ts, cfg)
     args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=cfg.smoothing)
     dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)
-    finite = jnp.all(jnp.isfinite(ys))
-    return ys, dys[:, 1], dys[:, 3], result, finite, num_steps
+    body_acc, pitch_acc = dys[:, 1], dys[:, 3]
+    ok = (
+        (result == diffrax.RESULTS.successful)
+        & jnp.all(jnp.isfinite(ys))
+        & jnp.all(jnp.isfinite(body_acc))
+        & jnp.all(jnp.isfinite(pitch_acc))
+    )
+    return ys, body_acc, pitch_acc, ok, result, num_steps
+
+
+@eqx.filter_jit
+def _simulate_core(vehicle, road, speed_ms, y0, t0, ts, cfg):
+    ys, body_acc, pitch_acc, ok, result, num_steps = solve_with_accelerations(
+        vehicle, road, speed_ms, y0, t0, ts, cfg
+    )
+    return ys, body_acc, pitch_acc, result, ok, num_steps
 
 
 def _describe_failure(result, speed_kmh, max_steps) -> str:

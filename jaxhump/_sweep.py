@@ -46,10 +46,15 @@ from jax.sharding import PartitionSpec as P
 from ._iso2631 import rms, weighted_rms
 from ._params_io import read_toml
 from ._road import HumpRoad
-from ._simulate import _Config, _max_humps, default_max_steps, initial_state, solve
+from ._simulate import (
+    _Config,
+    _max_humps,
+    default_max_steps,
+    initial_state,
+    solve_with_accelerations,
+)
 from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_real, check_solver_options
-from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -419,11 +424,9 @@ def _block_metrics(vehicle, road, y0, ts, window, lanes, cfg, metrics, dt_save):
                 kw[extra] = p[extra]
         road_p = dataclasses.replace(road, **kw)
         speed_ms = p["speed"] * KMH_TO_MS
-        ys, result, num_steps = solve(vehicle, road_p, speed_ms, y0, jnp.zeros(()), ts, cfg)
-        args = ModelArgs(vehicle=vehicle, road=road_p, speed=speed_ms, smoothing=cfg.smoothing)
-        acc = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
-        ok = ((result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
-              & jnp.all(jnp.isfinite(acc)))
+        ys, acc, _, ok, result, num_steps = solve_with_accelerations(
+            vehicle, road_p, speed_ms, y0, jnp.zeros(()), ts, cfg
+        )
         x_b = ys[:, 0]
         out = {}
         for m in metrics:

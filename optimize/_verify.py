@@ -19,7 +19,7 @@ import numpy as np
 from tqdm.auto import tqdm
 
 import jaxhump
-from jaxhump._simulate import _Config, _max_humps, solve
+from jaxhump._simulate import _Config, _max_humps, solve_with_accelerations
 from jaxhump._validation import KMH_TO_MS, check_int, check_real
 
 from ._problem import DesignProblem, stack_vehicles
@@ -95,14 +95,13 @@ def _scan_fn(problem: DesignProblem):
     def one(x, vehicle, speed_ms, phase, cfg):
         t_on = problem.t_on + phase * x[0] / speed_ms
         road = problem.road_for(x, t_on, exact=True)
-        ys, result, _ = solve(vehicle, road, speed_ms, jnp.zeros(8), 0.0, ts, cfg)
-        args = jaxhump.ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=0.0)
-        acc = jax.vmap(jaxhump.vector_field, in_axes=(0, 0, None))(ts, ys, args)[:, 1]
+        _, acc, _, ok, _, _ = solve_with_accelerations(
+            vehicle, road, speed_ms, jnp.zeros(8), 0.0, ts, cfg
+        )
         if metric == "rms":
             m = jaxhump.rms(acc, where=window)
         else:
             m = jaxhump.weighted_rms(acc, dt, weighting=metric, where=window)
-        ok = (result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(ys))
         return m, ok
 
     def batch(x, fleet, speeds_ms, phases, cfg):
