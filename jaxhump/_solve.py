@@ -3,9 +3,11 @@
 Every integrating entry point (`simulate`, `scan_speeds`, `comfort_vs_speed`, `passage`,
 the design objective and its verification, the sweeps) describes its numerics with one
 `SolverOptions` and integrates the half-vehicle with `solve`, which returns one
-`SimulationResult`. The default step limit (`default_max_steps`) and the bound on the humps
-whose corners the step-size controller is told (`AbstractRoad.humps_bound`) are computed
-here and in the road, nowhere else. The Lyapunov routine integrates another system (the
+`SimulationResult`. `solve` steps with diffrax's loop, or, for fixed steps of an explicit
+Runge-Kutta method, optionally with a plain `lax.scan` (`SolverOptions.loop`). The default
+step limit (`default_max_steps`) and the bound on the humps whose corners the step-size
+controller is told (`AbstractRoad.humps_bound`) are computed here and in the road, nowhere
+else. The Lyapunov routine integrates another system (the
 tangent dynamics) and takes its controller settings from the same `SolverOptions`.
 """
 
@@ -18,6 +20,7 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Bool, Float, Int
 
 from ._road import AbstractRoad
@@ -84,6 +87,14 @@ class SolverOptions(eqx.Module):
             "none": it is told nothing (the steps find the kinks by rejection).
         max_humps: bound on the humps whose kink times are listed per solve (an array
             size); None (default): from the road, speed and span (`AbstractRoad.humps_bound`).
+        loop: "diffrax" (default): diffrax's stepping loop. "scan": fixed steps `dt` of an
+            explicit Runge-Kutta solver (`RK4`, `diffrax.Dopri5`, ...) run as one
+            `jax.lax.scan`, with the road input evaluated at every stage time before the
+            loop (it depends on time only, so this is exact): the same method as
+            diffrax's fixed steps, equal to rounding, with far fewer operations per step
+            under forward-mode differentiation. Derivatives are JAX's own through the
+            scan (`adjoint` is not used). It needs concrete `t0`, `t1` and saves every
+            step (`ts=None`).
 
     Example:
         >>> import jaxhump
@@ -102,6 +113,7 @@ class SolverOptions(eqx.Module):
     adjoint: diffrax.AbstractAdjoint | None = eqx.field(default=None, static=True)
     jump_times: Literal["road", "none"] = eqx.field(default="road", static=True)
     max_humps: int | None = eqx.field(default=None, static=True)
+    loop: Literal["diffrax", "scan"] = eqx.field(default="diffrax", static=True)
 
     def __check_init__(self):
         check_solver_options(rtol=self.rtol, atol=self.atol, smoothing=self.smoothing,
@@ -121,6 +133,16 @@ class SolverOptions(eqx.Module):
             )
         if self.jump_times not in ("road", "none"):
             raise ValueError(f"jump_times = {self.jump_times!r} is not one of 'road', 'none'")
+        if self.loop not in ("diffrax", "scan"):
+            raise ValueError(f"loop = {self.loop!r} is not one of 'diffrax', 'scan'")
+        if self.loop == "scan":
+            if self.dt is None:
+                raise ValueError("loop = 'scan' needs a fixed step: give dt (s, > 0)")
+            if self.solver is not None and not isinstance(self.solver, diffrax.AbstractERK):
+                raise TypeError(
+                    f"loop = 'scan' needs an explicit Runge-Kutta solver (jaxhump.RK4, "
+                    f"diffrax.Dopri5, ...), got {type(self.solver).__name__}"
+                )
 
     @classmethod
     def from_keywords(cls, options: SolverOptions | None = None, **keywords) -> SolverOptions:
@@ -270,6 +292,8 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     Returns:
         `SimulationResult`.
     """
+    if options.loop == "scan":
+        return _solve_scan(vehicle, road, speed_ms, y0, t0, t1, ts, options)
     args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
     if options.dt is None:
         controller = diffrax.PIDController(rtol=options.rtol, atol=options.atol)
@@ -309,6 +333,118 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
         hump_period=_hump_period(road, speed_ms),
         speed_kmh=jnp.asarray(speed_ms, dtype=float) / KMH_TO_MS,
         num_steps=sol.stats["num_accepted_steps"], result=sol.result, ok=ok,
+    )
+
+
+class _Inputs(AbstractRoad):
+    """The road input of one instant, already evaluated: what `solve`'s scan loop hands the
+    vector field at each stage (`wheel_inputs` returns it whatever `t`)."""
+
+    x_fd: Float[Array, "..."]
+    xdot_fd: Float[Array, "..."]
+    x_rd: Float[Array, "..."]
+    xdot_rd: Float[Array, "..."]
+
+    def height(self, p):
+        raise TypeError("an evaluated road input has no profile")
+
+    def wheel_inputs(self, t, speed, wheelbase):
+        del t, speed, wheelbase
+        return self.x_fd, self.xdot_fd, self.x_rd, self.xdot_rd
+
+    def kink_times(self, speed, wheelbase, t0, t1, max_humps: int):
+        return jnp.zeros((0,))
+
+    @property
+    def has_kinks(self) -> bool:
+        return False
+
+
+def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
+                options: SolverOptions) -> SimulationResult:
+    """`solve` with fixed steps of an explicit Runge-Kutta tableau in one `lax.scan`.
+
+    The steps are those of diffrax's `ConstantStepSize` (`n = ceil((t1 - t0) / dt)` steps
+    on the same times); at most `max_steps` are taken, and a span that needs more is
+    reported as `max_steps_reached`. The road input of every stage is evaluated first, in
+    one vectorised call, and the loop carries only the state.
+    """
+    if ts is not None:
+        raise ValueError("loop = 'scan' saves every step: pass ts=None")
+    try:
+        t0, t1 = float(t0), float(t1)
+    except (TypeError, jax.errors.ConcretizationTypeError) as err:
+        raise ValueError("loop = 'scan' needs concrete t0 and t1 (Python floats)") from err
+    dt = float(options.dt)
+    # diffrax's ConstantStepSize: ceil(span / dt) equal steps, the first ending at t0 + dt,
+    # the k-th at t0 + span * k / n, the last at t1.
+    n_need = max(int(np.ceil((t1 - t0) / np.nextafter(dt, np.inf))), 1)
+    n = min(n_need, options.max_steps)
+    k = np.arange(1, n + 1, dtype=float)
+    t_end = t0 + (t1 - t0) * (k / float(n_need))
+    t_end[0] = min(t0 + dt, t1)
+    if n == n_need:
+        t_end[-1] = t1
+    t_start = np.concatenate([[t0], t_end[:-1]])
+    h = t_end - t_start
+    tableau = options.solver.tableau
+    c = np.concatenate([[0.0], np.asarray(tableau.c, dtype=float)])
+    a = [np.asarray(row, dtype=float) for row in tableau.a_lower]
+    b = np.asarray(tableau.b_sol, dtype=float)
+    eps = options.smoothing
+    wheelbase = vehicle.wheelbase
+
+    def inputs(t):
+        return _Inputs(*road.wheel_inputs(jnp.asarray(t), speed_ms, wheelbase))
+
+    def args_of(u):
+        return ModelArgs(vehicle=vehicle, road=u, speed=speed_ms, smoothing=eps)
+
+    # The road input at each distinct stage offset of every step (RK4: 0, 1/2, 1); the
+    # offset 1 is also the saved state's time.
+    offsets, stage_of = np.unique(np.append(c, 1.0), return_inverse=True)
+    grid = inputs(t_start[:, None] + offsets[None, :] * h[:, None])  # fields (n, offsets)
+    stage_inputs = jax.tree.map(lambda v: v[:, stage_of[:-1]], grid)  # fields (n, stages)
+    saved_inputs = jax.tree.map(lambda v: v[:, stage_of[-1]], grid)  # fields (n,), at t_end
+
+    def step(y, xs):
+        t_i, h_i, u = xs
+        k = []
+        for j in range(c.size):
+            yj = y
+            for l_, coeff in enumerate(a[j - 1] if j > 0 else ()):
+                if coeff != 0.0:
+                    yj = yj + (h_i * coeff) * k[l_]
+            uj = jax.tree.map(lambda v, j=j: v[j], u)
+            k.append(vector_field(t_i + c[j] * h_i, yj, args_of(uj)))
+        y_next = y
+        for j, coeff in enumerate(b):
+            if coeff != 0.0:
+                y_next = y_next + (h_i * coeff) * k[j]
+        return y_next, y_next
+
+    _, ys = jax.lax.scan(step, jnp.asarray(y0, dtype=float),
+                         (jnp.asarray(t_start), jnp.asarray(h), stage_inputs))
+    dys = jax.vmap(lambda t, y, u: vector_field(t, y, args_of(u)))(
+        jnp.asarray(t_end), ys, saved_inputs)
+    pad = options.max_steps - n
+    ts_out = jnp.concatenate([jnp.asarray(t_end), jnp.full(pad, jnp.inf)])
+    ys = jnp.concatenate([ys, jnp.zeros((pad, ys.shape[-1]))])
+    dys = jnp.concatenate([dys, jnp.zeros((pad, dys.shape[-1]))])
+    body_acc, pitch_acc = dys[:, 1], dys[:, 3]
+    result = (diffrax.RESULTS.successful if n == n_need
+              else diffrax.RESULTS.max_steps_reached)
+    ok = (
+        (n == n_need)
+        & jnp.all(jnp.isfinite(ys))
+        & jnp.all(jnp.isfinite(body_acc))
+        & jnp.all(jnp.isfinite(pitch_acc))
+    )
+    return SimulationResult(
+        ts=ts_out, ys=ys, body_acc=body_acc, pitch_acc=pitch_acc,
+        hump_period=_hump_period(road, speed_ms),
+        speed_kmh=jnp.asarray(speed_ms, dtype=float) / KMH_TO_MS,
+        num_steps=jnp.asarray(n), result=result, ok=ok,
     )
 
 

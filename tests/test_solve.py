@@ -1,5 +1,6 @@
 """SolverOptions, the one solve, the chunked map and the road interface they ask for."""
 
+import dataclasses
 import warnings
 
 import diffrax
@@ -39,6 +40,10 @@ class FlatRoad(jaxhump.AbstractRoad):
     (dict(max_humps=-1), ValueError, r"max_humps = -1 is outside .* an integer >= 0"),
     (dict(jump_times="all"), ValueError, r"jump_times = 'all' is not one of 'road', 'none'"),
     (dict(solver="dopri8"), TypeError, r"solver must be a diffrax solver"),
+    (dict(loop="while"), ValueError, r"loop = 'while' is not one of 'diffrax', 'scan'"),
+    (dict(loop="scan"), ValueError, r"loop = 'scan' needs a fixed step: give dt"),
+    (dict(loop="scan", dt=1e-3, solver=diffrax.Kvaerno5()), TypeError,
+     r"loop = 'scan' needs an explicit Runge-Kutta solver .* got Kvaerno5"),
 ])
 def test_solver_options_refuse_bad_values_at_construction(kwargs, error, message):
     with pytest.raises(error, match=message):
@@ -140,3 +145,44 @@ def test_kink_times_for_the_lyapunov_routine_follow_the_road():
     rounded = jaxhump.ModelArgs(jaxhump.Vehicle(), jaxhump.HumpRoad(corner_width=0.02),
                                 jnp.asarray(15.0))
     assert jaxhump.KinkTimes.for_model(rounded, 0.1) is None
+
+
+def _fixed_step_pair(solver, road, dt, span):
+    base = jaxhump.SolverOptions(solver=solver, dt=dt, smoothing=1e-3)
+    return [dataclasses.replace(base, loop=loop).resolved(span=span, max_humps=0)
+            for loop in ("diffrax", "scan")]
+
+
+@pytest.mark.parametrize("solver, road", [
+    (jaxhump.RK4(), jaxhump.HumpRoad()),
+    (diffrax.Dopri5(), jaxhump.Street.equally_spaced(
+        jaxhump.RoundTop(), 2, 8.0, first_at=1.0, enveloping=jaxhump.MovingAverage(0.2))),
+])
+def test_scan_loop_takes_diffrax_fixed_steps(solver, road):
+    # The scan loop is the same method on the same step grid as diffrax's ConstantStepSize
+    # (to rounding: the step times agree to 1e-15).
+    vehicle = jaxhump.vehicles.small_car()
+    span, dt = 0.8, 2e-3
+    opts = _fixed_step_pair(solver, road, dt, span)
+    res = [jaxhump.solve(vehicle, road, 30.0 / 3.6, jnp.zeros(8), 0.0, span, None, o)
+           for o in opts]
+    assert [int(r.num_steps) for r in res] == [400, 400]
+    assert all(bool(r.ok) for r in res)
+    np.testing.assert_allclose(res[1].ts, res[0].ts, rtol=1e-15, atol=0)
+    scale = np.max(np.abs(np.asarray(res[0].ys)), axis=0)
+    assert scale[0] > 1e-4                                   # the body moves
+    err = np.max(np.abs(np.asarray(res[1].ys - res[0].ys)), axis=0) / scale
+    assert np.all(err <= 1e-10), err                        # each state to its own scale
+    np.testing.assert_allclose(res[1].body_acc, res[0].body_acc, rtol=1e-10, atol=1e-10)
+
+
+def test_scan_loop_reports_the_step_limit_and_refuses_save_times():
+    opts = jaxhump.SolverOptions(dt=1e-2, max_steps=10, loop="scan").resolved(
+        span=0.2, max_humps=0)
+    res = jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.2,
+                        None, opts)
+    assert res.result == diffrax.RESULTS.max_steps_reached and not bool(res.ok)
+    assert int(np.sum(np.isfinite(np.asarray(res.ts)))) == 10
+    with pytest.raises(ValueError, match="loop = 'scan' saves every step"):
+        jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.2,
+                      jnp.linspace(0.0, 0.2, 5), opts)

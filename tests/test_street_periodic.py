@@ -189,6 +189,25 @@ def test_simulate_derivative_in_height_and_spacing_against_central_differences()
         assert float(d) == pytest.approx(fd[i], rel=1e-4)
 
 
+def test_scan_loop_gradients_in_height_and_spacing_against_central_differences():
+    # JAX's own forward and reverse modes through solve's scan loop agree with central
+    # differences in the spacing too (the loop carries no diffrax adjoint).
+    opts = jaxhump.SolverOptions(dt=1e-3, smoothing=1e-3, loop="scan").resolved(
+        span=2.0, max_humps=0)
+
+    def f(params):
+        h, spacing = params
+        street = Street.periodic(jaxhump.Sinusoidal(h=h, ramp=1.75), spacing, first_at=0.5)
+        res = jaxhump.solve(jaxhump.Vehicle(), street, 20.0 / 3.6, jnp.zeros(8), 0.0, 2.0,
+                            None, opts)
+        return jnp.mean(res.body_acc**2)
+
+    fd = _central_differences(f)
+    assert np.all(np.abs(fd) > 1e-6)
+    np.testing.assert_allclose(jax.grad(f)(P0), fd, rtol=1e-4)
+    np.testing.assert_allclose(jax.jacfwd(f)(P0), fd, rtol=1e-4)
+
+
 @pytest.mark.xfail(strict=True, reason="reverse mode through simulate in a street's layout "
                    "disagrees with central differences (finite streets too); forward mode "
                    "agrees: an open defect of the adjoint path, not of the road")
