@@ -11,9 +11,10 @@ The objective's solve is the smoothed model (rounded hump corners, tanh damper s
 with fixed RK4 steps: its step grid does not move with the design, so the gradient is the
 exact derivative of the discrete objective and agrees with finite differences (an
 adaptive controller's step choices would make the objective jump under tiny changes of
-the layout). The gradient is forward mode (diffrax's `ForwardMode`, one tangent per
-design variable: with two or three variables this costs less than a reverse pass) or, on
-request, reverse mode through diffrax's checkpointed adjoint. The verification
+the layout). The steps run in `solve`'s scan loop (`SolverOptions(loop="scan")`), and the
+gradient is JAX's forward mode through it (one tangent per design variable: with two or
+three variables this costs less than a reverse pass) or, on request, its reverse mode.
+The verification
 (`optimize.verify`) then uses the exact model with adaptive steps.
 """
 
@@ -125,10 +126,9 @@ class Objective:
             fn = jax.jacfwd(fn, has_aux=True)
         elif with_grad:
             fn = jax.value_and_grad(fn, has_aux=True)
-        # One flat vmap over every (vehicle, speed, phase) sample, not three nested ones:
-        # reverse mode through diffrax's checkpointed adjoint under nested vmaps gave
-        # wrong per-sample gradients (about 4 % off for one sample of the test problem),
-        # while the flat vmap, forward mode and each sample alone agree.
+        # One flat vmap over every (vehicle, speed, phase) sample, not three nested ones
+        # (reverse mode through diffrax's checkpointed adjoint under nested vmaps once gave
+        # wrong per-sample gradients, about 4 % off for one sample of the test problem).
         n_v = jax.tree_util.tree_leaves(self.fleet)[0].shape[0]
         shape = (n_v, self.speeds_ms.shape[0], self.phases.shape[0])
         i_v, i_s, i_p = (a.ravel() for a in jnp.meshgrid(

@@ -11,7 +11,6 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Sequence
 
-import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -95,11 +94,12 @@ class DesignProblem:
             overlap itself). `HumpRoad.corner_width` is a static option, so the rounding is
             fixed per problem, by its bounds, not per iterate.
         band_threshold: level above which the metric counts as "bad vibration", m/s^2.
-        gradient: "forward" (default: forward-mode through the solve, diffrax's
-            `ForwardMode`, one tangent per design variable; cheapest for the two or three
-            variables here) or "reverse" (diffrax's checkpointed adjoint,
-            `RecursiveCheckpointAdjoint`; its cost does not grow with the variables).
-            Both agree with each other and with central differences.
+        gradient: "forward" (default: forward mode through the solve, one tangent per
+            design variable; cheapest for the two or three variables here) or "reverse"
+            (reverse mode; its cost does not grow with the variables). The solve's steps
+            are `solve`'s scan loop (`SolverOptions(loop="scan")`), so both are JAX's own
+            derivatives through it; they agree with each other and with central
+            differences.
     """
 
     v_min: float = 30.0
@@ -259,17 +259,11 @@ class DesignProblem:
         return round(self.window[1] / self.dt)
 
     def objective_options(self) -> jaxhump.SolverOptions:
-        """The objective's numerics: smoothed model, fixed RK4 steps of `dt`, the adjoint
-        of `gradient` (forward mode, or a checkpoint per step for reverse mode)."""
-        if self.gradient == "forward":
-            adjoint = diffrax.ForwardMode()
-        else:
-            # One checkpoint per step: the state is small (8 numbers), so storing every step
-            # costs little memory and spares the backward pass any recomputation.
-            adjoint = diffrax.RecursiveCheckpointAdjoint(checkpoints=self.n_steps + 2)
+        """The objective's numerics: smoothed model, fixed RK4 steps of `dt` in `solve`'s
+        scan loop (forward and reverse derivatives are JAX's own through it)."""
         return jaxhump.SolverOptions(
-            solver=jaxhump.RK4(), dt=float(self.dt), max_steps=self.n_steps + 2,
-            smoothing=float(self.smoothing), adjoint=adjoint, max_humps=0,
+            solver=jaxhump.RK4(), dt=float(self.dt), max_steps=self.n_steps,
+            smoothing=float(self.smoothing), max_humps=0, loop="scan",
         )
 
     def verification_options(self, speed_max_kmh: float,

@@ -8,7 +8,14 @@ vehicle's samples are one vmapped solve). The model is the one the verification 
 (enveloping included) with two differences that make it differentiable as a fixed
 computation: fixed RK4 steps of `dt` (the step grid does not move with the design, so the
 gradient is that of the discrete objective and matches finite differences) and, where the
-vehicle has switches, the smoothing `smoothing`.
+vehicle has switches, the smoothing `smoothing`. The steps run in `solve`'s scan loop
+(`SolverOptions(loop="scan")`), which evaluates the road input once per stage before the
+loop, so that tangents pass through the vehicle's equations only.
+
+Derivatives. The crossings depend on the hump's shape, not on the spacing (every sample
+crosses one hump; the spacing enters through the speed between humps), so in forward mode
+the simulation carries one tangent per shape variable only (`_crossing_metrics`, a
+`jax.custom_jvp`), and the terms that read the spacing are differentiated directly.
 
 Metrics, smooth versions of the verification's exact ones:
 
@@ -36,7 +43,6 @@ speeders, as fast as possible for the buses that ask, few humps), each term repo
 
 from __future__ import annotations
 
-import diffrax
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -61,10 +67,9 @@ class StreetObjective:
 
     Args:
         problem: the street problem.
-        gradient: "forward" (default: diffrax's `ForwardMode`, one tangent per design
-            variable, the cheap direction for the 1-4 variables here) or "reverse"
-            (checkpointed adjoint, one checkpoint per step; its cost does not grow with
-            the variables).
+        gradient: "forward" (default: one tangent per design variable of the hump's shape,
+            the cheap direction for the 1-4 variables here) or "reverse" (JAX's reverse
+            mode through the scan of steps; its cost does not grow with the variables).
 
     Example:
         >>> import optimize
@@ -89,32 +94,37 @@ class StreetObjective:
         self.n_steps = int(np.ceil(self.t_end / p.dt))
         self.t_end = self.n_steps * p.dt
         self.options = jaxhump.SolverOptions(
-            solver=jaxhump.RK4(), dt=float(p.dt), max_steps=self.n_steps + 2,
-            smoothing=float(p.smoothing),
-            adjoint=(diffrax.ForwardMode() if gradient == "forward" else
-                     diffrax.RecursiveCheckpointAdjoint(checkpoints=self.n_steps + 2)),
-            max_humps=0,
+            solver=jaxhump.RK4(), dt=float(p.dt), max_steps=self.n_steps,
+            smoothing=float(p.smoothing), max_humps=0, loop="scan",
         ).resolved(span=self.t_end, max_humps=0)
-        # Samples, grouped by vehicle (one vmapped solve per vehicle).
-        self.groups = []  # (vehicle name, speeds_ms (k,), taus (k,), kinds (k,), slices)
-        self.layout = []  # per requirement: (group index, start, stop) in that group
-        by_vehicle: dict[str, list] = {}
+        # Design variables the crossings depend on (all but the spacing), by position.
+        self.shape_index = np.array([i for i, n in enumerate(p.names) if n != "spacing"],
+                                    dtype=int)
+        self._crossing_metrics = jax.custom_jvp(self._metrics_flat)
+        self._crossing_metrics.defjvp(self._metrics_jvp)
+        # Samples, grouped by the vehicles' structure (their static options): the vehicles
+        # of one group are stacked, so that each group is one vmapped solve.
+        self.groups = []  # (vehicles (k,), speeds_ms (k,), taus (k,), kinds (k,), lower (k,))
+        self.layout = [None] * len(p.fleet)  # per requirement: (group, start, stop)
+        by_structure: dict = {}
         for j, req in enumerate(p.fleet):
-            by_vehicle.setdefault(req.vehicle, []).append(j)
+            structure = jax.tree.structure(p.vehicle(req.vehicle))
+            by_structure.setdefault(structure, []).append(j)
         kinds = {"peak_g": 0, "mtvv": 1, "vdv": 2}
-        self.layout = [None] * len(p.fleet)
-        for g, (name, reqs) in enumerate(by_vehicle.items()):
-            sp, taus, kk, low = [], [], [], []
+        for g, reqs in enumerate(by_structure.values()):
+            vehicles, sp, taus, kk, low = [], [], [], [], []
             for j in reqs:
                 req = p.fleet[j]
                 start = len(sp)
+                vehicles.extend([p.vehicle(req.vehicle)] * len(req.speeds))
                 sp.extend(req.speeds / 3.6)
                 scale = req.threshold_value * (G if req.metric == "peak_g" else 1.0)
                 taus.extend([p.softness * scale] * len(req.speeds))
                 kk.extend([kinds[req.metric]] * len(req.speeds))
                 low.extend([0.0 if req.upper else 1.0] * len(req.speeds))
                 self.layout[j] = (g, start, len(sp))
-            self.groups.append((name, jnp.asarray(sp), jnp.asarray(taus), jnp.asarray(kk),
+            stacked = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *vehicles)
+            self.groups.append((stacked, jnp.asarray(sp), jnp.asarray(taus), jnp.asarray(kk),
                                 jnp.asarray(low)))
         lo, hi = p.box
         self.lo, self.hi = jnp.asarray(lo), jnp.asarray(hi)
@@ -142,12 +152,30 @@ class StreetObjective:
 
     def samples(self, x):
         """Metric of every sample, per vehicle group: list of `(m (k,), ok (k,))`."""
-        out = []
-        for name, sp, taus, kinds, lower in self.groups:
-            veh = self.problem.vehicle(name)
-            f = jax.vmap(self._sample, in_axes=(None, None, 0, 0, 0, 0))
-            out.append(f(x, veh, sp, taus, kinds, lower))
-        return out
+        f = jax.vmap(self._sample, in_axes=(None, 0, 0, 0, 0, 0))
+        return [f(x, *group) for group in self.groups]
+
+    def _metrics_flat(self, x):
+        """Every sample's metric and success, concatenated over the groups: `(m, ok)`."""
+        per = self.samples(x)
+        return (jnp.concatenate([m for m, _ in per]),
+                jnp.concatenate([o for _, o in per]).astype(float))
+
+    def _metrics_jvp(self, primals, tangents):
+        # Forward mode over the shape variables only: the spacing's column is exactly zero.
+        (x,), (dx,) = primals, tangents
+        idx = self.shape_index
+        if idx.size == 0:
+            m, ok = self._metrics_flat(x)
+            return (m, ok), (jnp.zeros_like(m), jnp.zeros_like(ok))
+
+        def of_shape(shape):
+            return self._metrics_flat(x.at[idx].set(shape))
+
+        basis = jnp.eye(idx.size, dtype=float)
+        (m, ok), (dm, _) = jax.vmap(lambda e: jax.jvp(of_shape, (x[idx],), (e,)),
+                                    out_axes=(None, 0))(basis)
+        return (m, ok), (dx[idx] @ dm, jnp.zeros_like(ok))
 
     # --- the objective's terms -------------------------------------------------------------
     def terms(self, x, per_group):
@@ -187,12 +215,15 @@ class StreetObjective:
         return f, jnp.stack(cons), jnp.stack([jnp.asarray(t, dtype=float) for t in terms])
 
     def value(self, x):
-        """`(f, c, terms, ok)` at design vector `x` (traceable)."""
-        per = self.samples(x)
-        ms = [m for m, _ in per]
-        ok = jnp.all(jnp.concatenate([o for _, o in per]))
-        f, c, t = self.terms(x, ms)
-        return f, c, t, ok, jnp.concatenate(ms)
+        """`(f, c, terms, ok, per-sample metrics)` at design vector `x` (traceable)."""
+        if self.mode == "forward":
+            m, ok = self._crossing_metrics(x)
+        else:
+            m, ok = self._metrics_flat(x)
+        ok = jnp.all(ok > 0.5)
+        bounds = np.cumsum([0] + [g[1].shape[0] for g in self.groups])
+        f, c, t = self.terms(x, [m[a:b] for a, b in zip(bounds[:-1], bounds[1:])])
+        return f, c, t, ok, m
 
     def value_and_jacobian(self, x):
         """`(f, c, df/dx, dc/dx, terms, ok)`, forward mode: one tangent per design variable."""
