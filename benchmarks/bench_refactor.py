@@ -28,16 +28,10 @@ Run: `.venv/bin/python benchmarks/bench_refactor.py [--rounds 3] [--before REF]`
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import subprocess
-import sys
-import tempfile
-from pathlib import Path
 
 import numpy as np
-
-ROOT = Path(__file__).resolve().parents[1]
+from _trees import ROOT, checkout, head, run_worker
 
 _WORKER = r'''
 import json, sys, time
@@ -100,19 +94,6 @@ print("RESULT " + json.dumps(res))
 '''
 
 
-def _run(tree: Path, which: str, repeat: int) -> dict:
-    env = dict(os.environ, PYTHONPATH=str(tree), JAXHUMP_NO_CACHE="1")
-    proc = subprocess.run([sys.executable, "-c", _WORKER, which, str(repeat)], env=env,
-                          cwd=tempfile.gettempdir(), capture_output=True, text=True)
-    if proc.returncode != 0:
-        raise RuntimeError(f"{which} on {tree} failed:\n{proc.stderr[-3000:]}")
-    line = [ln for ln in proc.stdout.splitlines() if ln.startswith("RESULT ")][-1]
-    res = json.loads(line[7:])
-    if not Path(res["file"]).resolve().is_relative_to(tree.resolve()):
-        raise RuntimeError(f"{which}: imported {res['file']}, not the tree {tree}")
-    return res
-
-
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--before", default="f1b1425", help="git revision before the refactor")
@@ -120,44 +101,36 @@ def main(argv=None) -> int:
     ap.add_argument("--repeat", type=int, default=3, help="steady-state calls per process")
     ap.add_argument("--workloads", nargs="+", default=["scan", "comfort", "design"])
     args = ap.parse_args(argv)
-    with tempfile.TemporaryDirectory() as tmp:
-        before = Path(tmp) / "before"
-        subprocess.run(["git", "-C", str(ROOT), "worktree", "add", "--detach", "--quiet",
-                        str(before), args.before], check=True)
-        try:
-            rev = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--short", "HEAD"],
-                                 capture_output=True, text=True).stdout.strip()
-            print(f"before: {args.before}   after: {rev} (working tree)   "
-                  f"load average at start: {os.getloadavg()[0]:.1f}")
-            print(f"{'workload':10s} {'wall before/after s':>20s} {'ratio':>6s} "
-                  f"{'CPU before/after s':>19s} {'ratio':>6s} {'first call b/a s':>17s} "
-                  f"{'max |diff|':>10s}")
-            for which in args.workloads:
-                runs = {"before": [], "after": []}
-                for _ in range(args.rounds):
-                    runs["before"].append(_run(before, which, args.repeat))
-                    runs["after"].append(_run(ROOT, which, args.repeat))
+    with checkout(args.before) as before:
+        rev = head()
+        print(f"before: {args.before}   after: {rev} (working tree)   "
+              f"load average at start: {os.getloadavg()[0]:.1f}")
+        print(f"{'workload':10s} {'wall before/after s':>20s} {'ratio':>6s} "
+              f"{'CPU before/after s':>19s} {'ratio':>6s} {'first call b/a s':>17s} "
+              f"{'max |diff|':>10s}")
+        for which in args.workloads:
+            runs = {"before": [], "after": []}
+            for _ in range(args.rounds):
+                runs["before"].append(run_worker(before, _WORKER, which, args.repeat))
+                runs["after"].append(run_worker(ROOT, _WORKER, which, args.repeat))
 
-                def med(key, runs=runs):
-                    return {k: float(np.median([r[key] for r in v])) for k, v in runs.items()}
+            def med(key, runs=runs):
+                return {k: float(np.median([r[key] for r in v])) for k, v in runs.items()}
 
-                a = np.asarray(runs["before"][0]["out"])
-                b = np.asarray(runs["after"][0]["out"])
-                diff = float(np.max(np.abs(a - b))) if a.shape == b.shape else float("nan")
-                rows = [(which, "steady_s", "cpu_s", "first_s")]
-                if which == "design":
-                    rows.append(("  gradient", "grad_steady_s", "grad_cpu_s", None))
-                for label, wall, cpu, first in rows:
-                    w, c = med(wall), med(cpu)
-                    f = f"{med(first)['before']:8.1f}/{med(first)['after']:<8.1f}" if first else ""
-                    print(f"{label:10s} {w['before']:9.3f}/{w['after']:<10.3f} "
-                          f"{w['after'] / w['before']:6.2f} {c['before']:9.3f}/{c['after']:<9.3f} "
-                          f"{c['after'] / c['before']:6.2f} {f:>17s} "
-                          f"{diff if first else float('nan'):10.1e}")
-            print(f"load average at end: {os.getloadavg()[0]:.1f}")
-        finally:
-            subprocess.run(["git", "-C", str(ROOT), "worktree", "remove", "--force",
-                            str(before)], check=False)
+            a = np.asarray(runs["before"][0]["out"])
+            b = np.asarray(runs["after"][0]["out"])
+            diff = float(np.max(np.abs(a - b))) if a.shape == b.shape else float("nan")
+            rows = [(which, "steady_s", "cpu_s", "first_s")]
+            if which == "design":
+                rows.append(("  gradient", "grad_steady_s", "grad_cpu_s", None))
+            for label, wall, cpu, first in rows:
+                w, c = med(wall), med(cpu)
+                f = f"{med(first)['before']:8.1f}/{med(first)['after']:<8.1f}" if first else ""
+                print(f"{label:10s} {w['before']:9.3f}/{w['after']:<10.3f} "
+                      f"{w['after'] / w['before']:6.2f} {c['before']:9.3f}/{c['after']:<9.3f} "
+                      f"{c['after'] / c['before']:6.2f} {f:>17s} "
+                      f"{diff if first else float('nan'):10.1e}")
+        print(f"load average at end: {os.getloadavg()[0]:.1f}")
     return 0
 
 
