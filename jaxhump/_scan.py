@@ -17,10 +17,23 @@ memory does not grow with the run's length, and the body acceleration is sampled
 Speeds are integrated `chunk_size` at a time with one compiled function (the last chunk is
 padded), so a scan of 10^5 speeds needs memory for its Poincare points only:
 `n_speed * n_point * 8 * 8` bytes.
+
+Compilation. The compiled program depends on the numbers of transient segments and recorded
+periods only through their buckets (`_bucket`: the next power of two), so scans of nearby
+lengths share one program: the periods past a scan's own counts are skipped by a `lax.cond`
+on a predicate common to the chunk, and the segments and save times are those of the exact
+counts (the answers do not depend on the bucket). The program holds no host callback, so JAX's
+persistent compilation cache (`jaxhump._cache`) stores it and a new process loads it instead
+of compiling: diffrax checks `SaveAt(ts=...)` with `equinox.error_if`, which becomes a host
+callback whenever the save times are traced, and the scan's save times hold those checks by
+construction (increasing, the last one the segment's end), so they are left out of this one
+program while it is traced (`_save_time_checks_left_out`). A solver failure is still
+reported: it comes from diffrax's result code (`throw=False`), not from those checks.
 """
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import warnings
 from pathlib import Path
@@ -45,16 +58,56 @@ __all__ = ["load_scan", "save_scan", "scan_params", "scan_speeds"]
 
 
 class _Protocol(eqx.Module):
-    """Static shape of a scan: the same for every chunk, so it compiles once."""
+    """Static shape of a scan: the same for every chunk, so it compiles once.
 
-    n_transient: int  # transient segments per speed (each at most one hump period)
-    n_record: int  # recorded hump periods per speed (Poincare points - 1)
+    The counts are buckets (`_bucket`); a scan's own counts are arguments of the program.
+    """
+
+    n_transient: int  # bucket of the transient segments per speed (each <= one hump period)
+    n_record: int  # bucket of the recorded hump periods per speed (Poincare points - 1)
     samples_per_period: int
     options: SolverOptions
 
 
-def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
-    """Integrate one speed; returns Poincare points, sums of squares, status and steps."""
+def _bucket(n: int) -> int:
+    """The static size that `n` periods are padded to: 0, else the next power of two.
+
+    Compiling a `lax.scan` costs the same whatever its length, and the padded periods are
+    skipped at run time, so coarse buckets cost nothing but a few rows of padded output.
+    """
+    n = int(n)
+    return 0 if n <= 0 else 1 << (n - 1).bit_length()
+
+
+@contextlib.contextmanager
+def _save_time_checks_left_out():
+    """Trace with equinox's run-time checks left out (for the scan's own program only).
+
+    diffrax checks that `SaveAt(ts=...)` is increasing and inside `[t0, t1]` with
+    `equinox.error_if`; with traced save times that is a host callback, and JAX does not
+    write programs with host callbacks to its persistent cache. The scan builds its save
+    times increasing, the last one equal to the segment's end, so the checks cannot fire.
+    Only the tracing of `_scan_chunk` runs inside this block (its body runs at trace time
+    only), so every other program keeps the user's `EQX_ON_ERROR`. The tests check that the
+    lowered scan holds no host callback.
+    """
+    import equinox._errors as eqx_errors
+
+    previous = eqx_errors.EQX_ON_ERROR
+    eqx_errors.EQX_ON_ERROR = "off"
+    try:
+        yield
+    finally:
+        eqx_errors.EQX_ON_ERROR = previous
+
+
+def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_record,
+               proto: _Protocol):
+    """Integrate one speed; returns Poincare points, sums of squares, status and steps.
+
+    `n_transient` and `n_record` are the scan's own counts (traced, common to the chunk);
+    `proto` holds their buckets, and the periods past the counts are skipped.
+    """
     period = road.hump_period(speed_ms)
     origin = road.phase_origin
     t_first = origin + m_first * period
@@ -70,13 +123,18 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
 
     y, ok, steps = y0, ok0, steps0
     if proto.n_transient > 0:
-        seg = t_first / proto.n_transient
+        seg = t_first * (1.0 / n_transient)
 
         def transient(carry, j):
-            y, ok, steps = carry
-            t1 = jnp.where(j == proto.n_transient - 1, t_first, (j + 1) * seg)
-            ys, _, ok, num = advance(y, ok, j * seg, t1[None])
-            return (ys[-1], ok, steps + num), None
+            def run(carry):
+                y, ok, steps = carry
+                t1 = jnp.where(j == n_transient - 1, t_first, (j + 1) * seg)
+                ys, _, ok, num = advance(y, ok, j * seg, t1[None])
+                return ys[-1], ok, steps + num
+
+            # The predicate is the same for every speed of the chunk, so under `vmap` this
+            # stays a conditional and a padded segment costs nothing.
+            return jax.lax.cond(j < n_transient, run, lambda carry: carry, carry), None
 
         (y, ok, steps), _ = jax.lax.scan(
             transient, (y, ok, steps), jnp.arange(proto.n_transient, dtype=float)
@@ -86,14 +144,17 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
     frac = jnp.arange(1, n_sub + 1, dtype=float) / n_sub
 
     def record(carry, k):
-        y, ok, steps, sumsq, sumsq_y = carry
-        t0 = origin + (m_first + k) * period
-        ts = (t0 + frac * period).at[-1].set(origin + (m_first + k + 1.0) * period)
-        ys, acc, ok, num = advance(y, ok, t0, ts)
-        valid = k + 1.0 < n_valid
-        sumsq = sumsq + jnp.where(valid, jnp.sum(acc**2), 0.0)
-        sumsq_y = sumsq_y + jnp.where(valid, jnp.sum(ys**2, axis=0), 0.0)
-        return (ys[-1], ok, steps + num, sumsq, sumsq_y), ys[-1]
+        def run(carry):
+            y, ok, steps, sumsq, sumsq_y = carry
+            t0 = origin + (m_first + k) * period
+            ts = (t0 + frac * period).at[-1].set(origin + (m_first + k + 1.0) * period)
+            ys, acc, ok, num = advance(y, ok, t0, ts)
+            valid = k + 1.0 < n_valid
+            sumsq = sumsq + jnp.where(valid, jnp.sum(acc**2), 0.0)
+            sumsq_y = sumsq_y + jnp.where(valid, jnp.sum(ys**2, axis=0), 0.0)
+            return (ys[-1], ok, steps + num, sumsq, sumsq_y), ys[-1]
+
+        return jax.lax.cond(k < n_record, run, lambda carry: (carry, carry[0]), carry)
 
     init = (y, ok, steps, jnp.asarray(0.0), jnp.zeros_like(y))
     (y, ok, steps, sumsq, sumsq_y), points = jax.lax.scan(
@@ -104,10 +165,12 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, proto: _Protocol):
 
 
 @eqx.filter_jit
-def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, proto: _Protocol):
-    return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, None))(
-        vehicle, road, speeds_ms, y0s, m_first, n_valid, proto
-    )
+def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_record,
+                proto: _Protocol):
+    with _save_time_checks_left_out():
+        return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, None, None, None))(
+            vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_record, proto
+        )
 
 
 def scan_params(ds) -> tuple[Vehicle, HumpRoad]:
@@ -301,12 +364,18 @@ def scan_speeds(
         max_humps=road.humps_bound(float(np.max(v_ms)), wheelbase, 0.0,
                                    seg + wheelbase / float(np.min(v_ms))),
     )
-    proto = _Protocol(n_transient=n_transient, n_record=n_record,
+    proto = _Protocol(n_transient=_bucket(n_transient), n_record=_bucket(n_record),
                       samples_per_period=int(samples_per_period), options=options)
+    # The counts are traced arguments (one value for the whole scan): nearby t_end and
+    # t_transient share the program compiled for their buckets.
+    n_tr, n_rec = jnp.asarray(float(n_transient)), jnp.asarray(float(n_record))
+
+    def chunk(*a):
+        points, *rest = _scan_chunk(vehicle, road, *a, n_tr, n_rec, proto)
+        return (np.asarray(points)[:, :n_record + 1], *rest)  # the bucket's padding off
 
     out = map_chunked(
-        lambda *a: _scan_chunk(vehicle, road, *a, proto),
-        [v_ms, x0s, m_first, counts.astype(float)], chunk_size=chunk_size,
+        chunk, [v_ms, x0s, m_first, counts.astype(float)], chunk_size=chunk_size,
         progress=progress, desc="scan", unit="speed", name="scan_speeds",
     )
     points, sumsq, sumsq_y, ok, steps = out.outputs
