@@ -123,13 +123,19 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_rec
 
     y, ok, steps = y0, ok0, steps0
     if proto.n_transient > 0:
+        # A reciprocal multiply, which is what XLA makes of a division by a constant:
+        # the segment ends do not depend on whether the count is traced or static.
         seg = t_first * (1.0 / n_transient)
 
         def transient(carry, j):
             def run(carry):
                 y, ok, steps = carry
                 t1 = jnp.where(j == n_transient - 1, t_first, (j + 1) * seg)
-                ys, _, ok, num = advance(y, ok, j * seg, t1[None])
+                # Saved as often as a recorded period (all at t1): the same shapes, so
+                # diffrax's solve is traced once for both loops (half the tracing and a
+                # smaller program); save times do not move the steps.
+                ts = jnp.full(proto.samples_per_period, t1)
+                ys, _, ok, num = advance(y, ok, j * seg, ts)
                 return ys[-1], ok, steps + num
 
             # The predicate is the same for every speed of the chunk, so under `vmap` this
