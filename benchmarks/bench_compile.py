@@ -1,0 +1,358 @@
+"""Compilation paid once: the cold first call, the warm first call and the steady-state call of
+`scan_speeds`, each in a new process.
+
+Problems (speeds 45-70 km/h):
+
+- `seed`: the seed protocol shortened, 32 speeds, 20 s from eq. 14, Poincare points for
+  t >= 10 s, Dopri8 at rtol 1e-6, atol 1e-8;
+- `short`: 16 speeds, 6 s from the static equilibrium, points for t >= 3 s, the default
+  Dopri8 at rtol 1e-8, atol 1e-10.
+
+For each problem, in this order and each in a new Python process:
+
+1. cold: the first call with `JAXHUMP_CACHE_DIR` an empty folder (compile + run);
+2. warm: the first call with the folder the cold process filled;
+3. steady: a process (same folder) that calls twice; the second call is the steady state
+   (its first call is a second warm sample).
+
+Each call's wall and CPU seconds (`time.process_time`, all the process's threads) are printed,
+with the persistent cache's hits and refusals for the scan's program (from JAX's log), and
+the ratio warm / steady (target: at most 2). `--baseline PATH` runs the same processes on
+another checkout (e.g. `git archive main | tar -x -C /tmp/main`) first, for a before/after in
+one run.
+
+`--options` compares ways of saving the samples of a hump period (16 speeds, 6 s, rtol 1e-8,
+each in a new process without the cache): the scan as it is (`SaveAt(ts=...)`, diffrax's
+save-time checks left out of its trace), the same program with those checks kept (host
+callbacks), the integration in the period's unit time `s = (t - t0) / T` (the save times
+are then constants and the checks resolve at trace time; a prototype), and one solve per
+sample interval saving its end (`SaveAt(t1=True)`, a prototype). It reports the host
+callbacks in each lowered program, the first and second calls' times and the largest
+difference of the Poincare points from the scan as it is.
+
+Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only seed|short`,
+`--options`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+PROBLEMS = {
+    "seed": dict(n_speed=32, t_end=20.0, t_transient=10.0, x0="seed", rtol=1e-6, atol=1e-8),
+    "short": dict(n_speed=16, t_end=6.0, t_transient=3.0, x0="equilibrium", rtol=1e-8,
+                  atol=1e-10),
+}
+QUICK = {
+    "seed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", rtol=1e-6, atol=1e-8),
+    "short": dict(n_speed=4, t_end=1.0, t_transient=0.5, x0="equilibrium", rtol=1e-8,
+                  atol=1e-10),
+}
+
+
+# --------------------------------------------------------------------------------------------
+# Variants of the per-segment solve, for --options (prototypes, not package code).
+
+
+def _solve_unit_time(vehicle, road, speed_ms, y0, t0, t1, ts, options):
+    """`jaxhump._solve.solve` in the unit time `s = (t - t0) / (t1 - t0)` of the segment.
+
+    The scan's save times are `t0 + k/n (t1 - t0)`, k = 1..n, so in unit time they are the
+    constants `k/n` and diffrax resolves its checks of them while tracing.
+    """
+    import diffrax
+    import jax
+    import jax.numpy as jnp
+
+    from jaxhump._solve import SimulationResult, _hump_period
+    from jaxhump._validation import KMH_TO_MS
+    from jaxhump._vector_field import ModelArgs, vector_field
+
+    n = ts.shape[0]
+    fractions = np.arange(1, n + 1, dtype=float) / n
+    span = t1 - t0
+    args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
+
+    def unit_time_field(s, y, a):
+        return span * vector_field(t0 + span * s, y, a)
+
+    controller = diffrax.PIDController(rtol=options.rtol, atol=options.atol)
+    if options.jump_times == "road" and road.has_kinks and options.max_humps > 0:
+        jumps = road.kink_times(speed_ms, vehicle.wheelbase, t0, t1, options.max_humps)
+        controller = diffrax.ClipStepSizeController(controller, jump_ts=(jumps - t0) / span)
+    sol = diffrax.diffeqsolve(
+        diffrax.ODETerm(unit_time_field), options.solver, 0.0, 1.0, None, y0, args,
+        saveat=diffrax.SaveAt(ts=fractions), stepsize_controller=controller,
+        adjoint=options.adjoint, max_steps=options.max_steps, throw=False,
+    )
+    ts_out = t0 + span * sol.ts
+    dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts_out, sol.ys, args)
+    ok = (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(sol.ys))
+    return SimulationResult(
+        ts=ts_out, ys=sol.ys, body_acc=dys[:, 1], pitch_acc=dys[:, 3],
+        hump_period=_hump_period(road, speed_ms), speed_kmh=speed_ms / KMH_TO_MS,
+        num_steps=sol.stats["num_accepted_steps"], result=sol.result, ok=ok,
+    )
+
+
+def _solve_pieces(vehicle, road, speed_ms, y0, t0, t1, ts, options):
+    """One solve per interval between save times, each saving its end (`SaveAt(t1=True)`)."""
+    import diffrax
+    import jax
+    import jax.numpy as jnp
+
+    from jaxhump._solve import SimulationResult, _hump_period
+    from jaxhump._validation import KMH_TO_MS
+    from jaxhump._vector_field import ModelArgs, vector_field
+
+    args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
+    starts = jnp.concatenate([jnp.reshape(t0, (1,)), ts[:-1]])
+
+    def piece(carry, bounds):
+        y, ok, steps = carry
+        a, b = bounds
+        controller = diffrax.PIDController(rtol=options.rtol, atol=options.atol)
+        if options.jump_times == "road" and road.has_kinks and options.max_humps > 0:
+            jumps = road.kink_times(speed_ms, vehicle.wheelbase, a, b, options.max_humps)
+            controller = diffrax.ClipStepSizeController(controller, jump_ts=jumps)
+        sol = diffrax.diffeqsolve(
+            diffrax.ODETerm(vector_field), options.solver, a, b, None, y, args,
+            saveat=diffrax.SaveAt(t1=True), stepsize_controller=controller,
+            adjoint=options.adjoint, max_steps=options.max_steps, throw=False,
+        )
+        y1 = sol.ys[-1]
+        ok = ok & (sol.result == diffrax.RESULTS.successful) & jnp.all(jnp.isfinite(y1))
+        return (y1, ok, steps + sol.stats["num_accepted_steps"]), y1
+
+    init = (y0, jnp.asarray(True), jnp.asarray(0, dtype=jnp.int64))
+    (_, ok, steps), ys = jax.lax.scan(piece, init, (starts, ts))
+    dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts, ys, args)
+    return SimulationResult(
+        ts=ts, ys=ys, body_acc=dys[:, 1], pitch_acc=dys[:, 3],
+        hump_period=_hump_period(road, speed_ms), speed_kmh=speed_ms / KMH_TO_MS,
+        num_steps=steps, result=jnp.where(ok, 0, 1), ok=ok,
+    )
+
+
+def _use_variant(variant: str) -> None:
+    import contextlib
+
+    import jaxhump._scan as scan_module
+
+    if variant == "as-is":
+        return
+    if variant not in ("checks-kept", "unit-time", "pieces"):
+        raise ValueError(f"unknown variant {variant!r}")
+    # The prototypes keep equinox's checks too: they must not need them left out.
+    scan_module._save_time_checks_left_out = contextlib.nullcontext
+    if variant == "unit-time":
+        scan_module.solve = _solve_unit_time
+    elif variant == "pieces":
+        scan_module.solve = _solve_pieces
+
+
+# --------------------------------------------------------------------------------------------
+# One process: import, calls, what the cache did.
+
+
+def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
+    import logging
+
+    w0, c0 = time.perf_counter(), time.process_time()
+    import xarray  # noqa: F401  (imported by the first scan otherwise)
+
+    import jaxhump
+    import jaxhump._scan as scan_module  # with JAX, diffrax and equinox
+
+    imports = {"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0}
+    import jax
+
+    events = []
+    jax.monitoring.register_event_duration_secs_listener(
+        lambda event, duration, **kw: events.append((event, duration, kw.get("fun_name", ""))))
+    messages = []
+
+    class Keep(logging.Handler):
+        def emit(self, record):
+            messages.append(record.getMessage())
+
+    log = logging.getLogger("jax._src.compiler")
+    log.addHandler(Keep())
+    log.setLevel(logging.DEBUG)
+    _use_variant(variant)
+    chunk_args = []
+    real_chunk = scan_module._scan_chunk
+
+    def record(*args):
+        if not chunk_args:
+            chunk_args.append(args)
+        return real_chunk(*args)
+
+    scan_module._scan_chunk = record
+    speeds = np.linspace(45.0, 70.0, problem["n_speed"])
+    kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol")}
+    out = []
+    for _ in range(calls):
+        events.clear()
+        w0, c0 = time.perf_counter(), time.process_time()
+        ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds,
+                                 chunk_size=64, progress=False, classify=False, **kw)
+        out.append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
+                    "parts": _parts(events)})
+    callbacks = len(re.findall(r"custom_call\s*@\w*callback",
+                               real_chunk.lower(*chunk_args[0]).as_text()))
+    if save:
+        np.savez(save, poincare=ds.poincare.values, num_steps=ds.num_steps.values)
+    scan_log = [m for m in messages if "_scan_chunk" in m]
+    return {
+        "calls": out, "imports": imports, "host_callbacks": callbacks,
+        "cache_hit": any("cache hit" in m for m in scan_log),
+        "not_written": [m for m in scan_log if "Not writing" in m],
+        "failed": int(ds.failed.sum()), "mean_steps": float(ds.num_steps.mean()),
+    }
+
+
+def _parts(events) -> dict:
+    """Wall seconds of one call spent tracing, lowering and compiling (or loading) the scan's
+    program, and compiling the other (small, eager) programs, from JAX's monitoring events."""
+    parts = {"trace_s": 0.0, "lower_s": 0.0, "compile_or_load_s": 0.0, "cache_load_s": 0.0,
+             "other_programs_s": 0.0, "other_programs": 0}
+    for event, duration, name in events:
+        scan = "_scan_chunk" in name
+        if event.endswith("jaxpr_trace_duration") and scan:
+            parts["trace_s"] += duration
+        elif event.endswith("jaxpr_to_mlir_module_duration") and scan:
+            parts["lower_s"] += duration
+        elif event.endswith("backend_compile_duration"):
+            if scan:
+                parts["compile_or_load_s"] += duration
+            else:
+                parts["other_programs_s"] += duration
+                parts["other_programs"] += 1
+        elif event.endswith("cache_retrieval_time_sec"):
+            parts["cache_load_s"] += duration
+    return parts
+
+
+def run_child(problem: dict, calls: int, cache: str | None, variant: str = "as-is",
+              pythonpath: str | None = None, save: str | None = None) -> dict:
+    env = {k: v for k, v in os.environ.items()
+           if k not in ("JAXHUMP_CACHE_DIR", "JAXHUMP_NO_CACHE", "JAX_COMPILATION_CACHE_DIR")}
+    if cache is None:
+        env["JAXHUMP_NO_CACHE"] = "1"
+    else:
+        env["JAXHUMP_CACHE_DIR"] = cache
+    if pythonpath:
+        env["PYTHONPATH"] = pythonpath
+    cmd = [sys.executable, str(Path(__file__).resolve()), "--child", json.dumps(problem),
+           "--calls", str(calls), "--variant", variant] + (["--save", save] if save else [])
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True)
+    if proc.returncode != 0:
+        raise RuntimeError(f"child failed:\n{proc.stderr[-3000:]}")
+    return json.loads(proc.stdout.strip().splitlines()[-1])
+
+
+def _fmt(call: dict) -> str:
+    return f"{call['wall_s']:7.2f} / {call['cpu_s']:7.2f}"
+
+
+def three_calls(name: str, problem: dict, pythonpath: str | None, label: str) -> dict:
+    with tempfile.TemporaryDirectory(prefix="jaxhump-bench-cache-") as cache:
+        cold = run_child(problem, 1, cache, pythonpath=pythonpath)
+        entries = sorted(p.name for p in Path(cache).iterdir() if "_scan_chunk" in p.name)
+        warm = run_child(problem, 1, cache, pythonpath=pythonpath)
+        steady = run_child(problem, 2, cache, pythonpath=pythonpath)
+    rows = {"cold first call": cold["calls"][0], "warm first call": warm["calls"][0],
+            "warm first call (2nd sample)": steady["calls"][0],
+            "steady state": steady["calls"][1]}
+    print(f"\n{label} / {name} {problem}")
+    print(f"  scan entries written by the cold process: {len(entries)}; warm process: "
+          f"cache hit {warm['cache_hit']}, host callbacks in the program "
+          f"{warm['host_callbacks']}, refusals {len(warm['not_written'])}")
+    print("  call                           wall / CPU [s]    of which (wall s): trace, lower, "
+          "compile or load (cache read), other programs (count)")
+    for key, call in rows.items():
+        p = call["parts"]
+        print(f"  {key:30s} {_fmt(call)}    {p['trace_s']:5.2f} {p['lower_s']:5.2f} "
+              f"{p['compile_or_load_s']:6.2f} ({p['cache_load_s']:.2f}) "
+              f"{p['other_programs_s']:5.2f} ({p['other_programs']})")
+    ratio_wall = warm["calls"][0]["wall_s"] / steady["calls"][1]["wall_s"]
+    ratio_cpu = warm["calls"][0]["cpu_s"] / steady["calls"][1]["cpu_s"]
+    imp = warm["imports"]
+    print(f"  warm / steady: {ratio_wall:.2f} (wall), {ratio_cpu:.2f} (CPU); target <= 2. "
+          f"Imports before the first call (jaxhump's scan, JAX, diffrax, xarray): "
+          f"{_fmt(imp)} s, not in the calls; with them the warm first call is "
+          f"{(warm['calls'][0]['wall_s'] + imp['wall_s']) / steady['calls'][1]['wall_s']:.2f}"
+          f"x the steady state (wall)")
+    return {"problem": problem, "rows": rows, "entries": entries, "cold": cold, "warm": warm,
+            "steady": steady, "warm_over_steady_wall": ratio_wall,
+            "warm_over_steady_cpu": ratio_cpu}
+
+
+def options(problem: dict) -> dict:
+    results = {}
+    with tempfile.TemporaryDirectory(prefix="jaxhump-bench-options-") as tmp:
+        for variant in ("as-is", "checks-kept", "unit-time", "pieces"):
+            save = str(Path(tmp) / f"{variant}.npz")
+            res = run_child(problem, 2, None, variant=variant, save=save)
+            res["poincare"] = np.load(save)["poincare"]
+            results[variant] = res
+    ref = results["as-is"]["poincare"]
+    print(f"\noptions, 16 speeds 45-70 km/h {problem} (no cache; wall / CPU s)")
+    print("  variant       host callbacks  first call        second call       steps/speed"
+          "  max |dP| [m, rad, ...]")
+    out = {}
+    for variant, res in results.items():
+        diff = float(np.nanmax(np.abs(res["poincare"] - ref)))
+        print(f"  {variant:13s} {res['host_callbacks']:14d}  {_fmt(res['calls'][0])}  "
+              f"{_fmt(res['calls'][1])}  {res['mean_steps']:11.0f}  {diff:.1e}")
+        out[variant] = {k: v for k, v in res.items() if k != "poincare"} | {"max_diff": diff}
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--only", choices=sorted(PROBLEMS))
+    parser.add_argument("--options", action="store_true")
+    parser.add_argument("--baseline", help="another checkout to measure first (PYTHONPATH)")
+    parser.add_argument("--child", help=argparse.SUPPRESS)
+    parser.add_argument("--calls", type=int, default=1, help=argparse.SUPPRESS)
+    parser.add_argument("--variant", default="as-is", help=argparse.SUPPRESS)
+    parser.add_argument("--save", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        print(json.dumps(child(json.loads(args.child), args.calls, args.variant, args.save)))
+        return
+    problems = QUICK if args.quick else PROBLEMS
+    names = [args.only] if args.only else list(problems)
+    print(f"load average at start: {os.getloadavg()}")
+    report = {"load_start": os.getloadavg(), "quick": args.quick}
+    if args.options:
+        report["options"] = options(problems["short"])
+    for name in names:
+        if args.baseline:
+            report[f"baseline_{name}"] = three_calls(name, problems[name], args.baseline,
+                                                     "baseline")
+        report[name] = three_calls(name, problems[name], None, "this checkout")
+    report["load_end"] = os.getloadavg()
+    print(f"\nload average at end: {report['load_end']}")
+    out = HERE / "out"
+    out.mkdir(exist_ok=True)
+    (out / "compile.json").write_text(json.dumps(report, indent=1, default=str))
+
+
+if __name__ == "__main__":
+    main()
