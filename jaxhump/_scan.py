@@ -22,7 +22,9 @@ Compilation. The compiled program depends on the numbers of transient segments a
 periods only through their buckets (`_bucket`: the next power of two), so scans of nearby
 lengths share one program: the periods past a scan's own counts are skipped by a `lax.cond`
 on a predicate common to the chunk, and the segments and save times are those of the exact
-counts (the answers do not depend on the bucket). The program holds no host callback, so JAX's
+counts (the answers do not depend on the bucket; the padded Poincare points are cut off on
+the host). The transient segments save as often as a recorded period (all at their end), so
+diffrax's solve is traced once for both. The program holds no host callback, so JAX's
 persistent compilation cache (`jaxhump._cache`) stores it and a new process loads it instead
 of compiling: diffrax checks `SaveAt(ts=...)` with `equinox.error_if`, which becomes a host
 callback whenever the save times are traced, and the scan's save times hold those checks by
@@ -91,9 +93,13 @@ def _save_time_checks_left_out():
     only), so every other program keeps the user's `EQX_ON_ERROR`. The tests check that the
     lowered scan holds no host callback.
     """
-    import equinox._errors as eqx_errors
+    try:
+        import equinox._errors as eqx_errors
 
-    previous = eqx_errors.EQX_ON_ERROR
+        previous = eqx_errors.EQX_ON_ERROR
+    except (ImportError, AttributeError):  # another equinox: checks kept, program not cached
+        yield
+        return
     eqx_errors.EQX_ON_ERROR = "off"
     try:
         yield
