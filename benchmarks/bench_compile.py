@@ -15,7 +15,11 @@ For each problem, in this order and each in a new Python process:
 3. steady: a process (same folder) that calls twice; the second call is the steady state
    (its first call is a second warm sample).
 
-Each call's wall and CPU seconds (`time.process_time`, all the process's threads) are printed,
+The imports (jaxhump's scan modules with JAX, diffrax and equinox; xarray, and the dask.array
+that xarray loads on its first Dataset) are done and timed before the first call, apart: they
+are no compilation. Each call's wall and CPU seconds (`time.process_time`, all the process's
+threads) are printed, split into tracing, lowering, compiling or loading the scan's program
+and compiling the small eager programs (JAX's monitoring events),
 with the persistent cache's hits and refusals for the scan's program (from JAX's log), and
 the ratio warm / steady (target: at most 2). `--baseline PATH` runs the same processes on
 another checkout (e.g. `git archive main | tar -x -C /tmp/main`) first, for a before/after in
@@ -173,6 +177,11 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
     w0, c0 = time.perf_counter(), time.process_time()
     import xarray  # noqa: F401  (imported by the first scan otherwise)
 
+    try:  # xarray imports it on its first Dataset when installed (0.7 s here)
+        import dask.array  # noqa: F401
+    except ImportError:
+        pass
+
     import jaxhump
     import jaxhump._scan as scan_module  # with JAX, diffrax and equinox
 
@@ -292,7 +301,7 @@ def three_calls(name: str, problem: dict, pythonpath: str | None, label: str) ->
     ratio_cpu = warm["calls"][0]["cpu_s"] / steady["calls"][1]["cpu_s"]
     imp = warm["imports"]
     print(f"  warm / steady: {ratio_wall:.2f} (wall), {ratio_cpu:.2f} (CPU); target <= 2. "
-          f"Imports before the first call (jaxhump's scan, JAX, diffrax, xarray): "
+          f"Imports before the first call (jaxhump's scan, JAX, diffrax, xarray, dask): "
           f"{_fmt(imp)} s, not in the calls; with them the warm first call is "
           f"{(warm['calls'][0]['wall_s'] + imp['wall_s']) / steady['calls'][1]['wall_s']:.2f}"
           f"x the steady state (wall)")
