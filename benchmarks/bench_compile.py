@@ -34,15 +34,23 @@ sample interval saving its end (`SaveAt(t1=True)`, a prototype). It reports the 
 callbacks in each lowered program, the first and second calls' times and the largest
 difference of the Poincare points from the scan as it is.
 
+`--export` times a prototype of a trace cache on `short`: the scan's traced program kept with
+`jax.export` by one process and called by the next without tracing (three processes: the
+cold one writes it, the second compiles the call's wrapper into the cache, the third is
+timed). It bounds what skipping the trace would give; it is not package code (no key, one
+problem per file).
+
 Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only seed|short`,
-`--options`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
+`--options`, `--export`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
 """
 
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
+import pickle
 import re
 import subprocess
 import sys
@@ -167,6 +175,47 @@ def _use_variant(variant: str) -> None:
         scan_module.solve = _solve_pieces
 
 
+def _use_exported(scan_module, path: str, write: bool) -> None:
+    """Prototype of a trace cache: the scan's traced program kept with `jax.export`.
+
+    `write`: trace as usual, then export the chunk's program (its array arguments flattened,
+    the rest baked in) and serialize it to `path`. Else: deserialize it and call it instead
+    of tracing (valid only for the same static arguments and shapes; a prototype, with no
+    key: the benchmark runs one problem per file).
+    """
+    import equinox as eqx
+    import jax
+
+    real_chunk = scan_module._scan_chunk
+
+    def split(args):
+        dynamic, static = eqx.partition(args, eqx.is_array)
+        leaves, treedef = jax.tree.flatten(dynamic)
+        return leaves, treedef, static
+
+    if write:
+        def exporting(*args):
+            out = real_chunk(*args)
+            if not Path(path).exists():
+                leaves, treedef, static = split(args)
+
+                def flat(*leaves):
+                    return real_chunk(*eqx.combine(jax.tree.unflatten(treedef, leaves), static))
+
+                avals = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in leaves]
+                exported = jax.export.export(jax.jit(flat))(*avals)
+                # pickled: Exported.serialize needs the flatbuffers package (not installed)
+                # (without its vjp builder, a local function: no gradients are needed)
+                exported = dataclasses.replace(exported, _get_vjp=None)
+                Path(path).write_bytes(pickle.dumps(exported))
+            return out
+
+        scan_module._scan_chunk = exporting
+        return
+    exported = pickle.loads(Path(path).read_bytes())
+    scan_module._scan_chunk = lambda *args: exported.call(*split(args)[0])
+
+
 # --------------------------------------------------------------------------------------------
 # One process: import, calls, what the cache did.
 
@@ -200,16 +249,19 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
     log = logging.getLogger("jax._src.compiler")
     log.addHandler(Keep())
     log.setLevel(logging.DEBUG)
-    _use_variant(variant)
     chunk_args = []
     real_chunk = scan_module._scan_chunk
+    if variant in ("export", "exported"):
+        _use_exported(scan_module, save, write=variant == "export")
+    else:
+        _use_variant(variant)
 
-    def record(*args):
-        if not chunk_args:
-            chunk_args.append(args)
-        return real_chunk(*args)
+        def record(*args):
+            if not chunk_args:
+                chunk_args.append(args)
+            return real_chunk(*args)
 
-    scan_module._scan_chunk = record
+        scan_module._scan_chunk = record
     speeds = np.linspace(45.0, 70.0, problem["n_speed"])
     kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol")}
     out = []
@@ -220,11 +272,11 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
                                  chunk_size=64, progress=False, classify=False, **kw)
         out.append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "parts": _parts(events)})
-    callbacks = len(re.findall(r"custom_call\s*@\w*callback",
-                               real_chunk.lower(*chunk_args[0]).as_text()))
-    if save:
+    callbacks = -1 if not chunk_args else len(re.findall(
+        r"custom_call\s*@\w*callback", real_chunk.lower(*chunk_args[0]).as_text()))
+    if save and variant not in ("export", "exported"):
         np.savez(save, poincare=ds.poincare.values, num_steps=ds.num_steps.values)
-    scan_log = [m for m in messages if "_scan_chunk" in m]
+    scan_log = [m for m in messages if "_scan_chunk" in m or "exported" in m]
     return {
         "calls": out, "imports": imports, "host_callbacks": callbacks,
         "cache_hit": any("cache hit" in m for m in scan_log),
@@ -331,11 +383,29 @@ def options(problem: dict) -> dict:
     return out
 
 
+def export_prototype(problem: dict) -> dict:
+    """Warm first calls without tracing: the traced program from a file (`jax.export`)."""
+    with tempfile.TemporaryDirectory(prefix="jaxhump-bench-export-") as tmp:
+        cache, blob = str(Path(tmp) / "cache"), str(Path(tmp) / "scan.jaxexport")
+        run_child(problem, 1, cache, variant="export", save=blob)  # cold, writes the file
+        run_child(problem, 1, cache, variant="exported", save=blob)  # compiles the wrapper
+        warm = run_child(problem, 2, cache, variant="exported", save=blob)
+    first, steady = warm["calls"]
+    print(f"\nexport prototype / short {problem}: warm first call {_fmt(first)}, steady "
+          f"{_fmt(steady)} (wall / CPU s), ratio {first['wall_s'] / steady['wall_s']:.2f} "
+          f"(wall); trace {first['parts']['trace_s']:.2f} s, lower "
+          f"{first['parts']['lower_s']:.2f} s, all programs compiled or loaded "
+          f"{first['parts']['other_programs_s']:.2f} s, cache hit {warm['cache_hit']}")
+    return warm
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--only", choices=sorted(PROBLEMS))
     parser.add_argument("--options", action="store_true")
+    parser.add_argument("--export", action="store_true",
+                        help="also time a trace cache prototype (jax.export) on `short`")
     parser.add_argument("--baseline", help="another checkout to measure first (PYTHONPATH)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--calls", type=int, default=1, help=argparse.SUPPRESS)
@@ -351,6 +421,8 @@ def main() -> None:
     report = {"load_start": os.getloadavg(), "quick": args.quick}
     if args.options:
         report["options"] = options(problems["short"])
+    if args.export:
+        report["export_prototype"] = export_prototype(problems["short"])
     for name in names:
         if args.baseline:
             report[f"baseline_{name}"] = three_calls(name, problems[name], args.baseline,
