@@ -371,7 +371,7 @@ def options(problem: dict) -> dict:
             res["poincare"] = np.load(save)["poincare"]
             results[variant] = res
     ref = results["as-is"]["poincare"]
-    print(f"\noptions, 16 speeds 45-70 km/h {problem} (no cache; wall / CPU s)")
+    print(f"\noptions, {problem['n_speed']} speeds 45-70 km/h {problem} (no cache; wall / CPU s)")
     print("  variant       host callbacks  first call        second call       steps/speed"
           "  max |dP| [m, rad, ...]")
     out = {}
