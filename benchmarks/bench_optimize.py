@@ -8,25 +8,74 @@ Prints, in one run on the demo's problem (seed vehicle, 6 legal + 3 above-limit 
   gradient's other baseline;
 - peak memory of the compiled gradient and of the evaluation (XLA's memory analysis);
 - a whole search (3 starts x 10 Adam steps) beside the same number of batched gradients
-  (the search's own overhead) and of batched plain evaluations.
+  (the search's own overhead) and of batched plain evaluations;
+- before and after (`--before REV`, default 4f9161f: the objective on diffrax's loop), in
+  fresh processes: one search step (4 starts, the search's own vmapped Adam step, steady
+  state) of `jaxhump optimize --v-min 20 --v-limit 30 --width-bounds 0.7 3.0
+  --duty-bounds 0.2 0.8`, and the largest difference of the steps' gradients.
 
 On a shared machine the timings move with the load; the functions compared are timed
 interleaved, best of several runs, so the ratios are fair even when the totals are not.
 
-Run: `.venv/bin/python benchmarks/bench_optimize.py`
+Run: `.venv/bin/python benchmarks/bench_optimize.py` (`--before none`: no comparison)
 """
 
 from __future__ import annotations
 
+import argparse
 import dataclasses
 import time
 
 import jax
 import jax.numpy as jnp
 import numpy as np
+from _trees import ROOT, checkout, head, run_worker
 
 import jaxhump
 import optimize
+
+_STEP_WORKER = r'''
+import json, sys, time
+import jax, jax.numpy as jnp, numpy as np, optax
+import jaxhump, optimize
+from optimize._search import _step_fn, start_points
+repeat = int(sys.argv[1])
+problem = optimize.DesignProblem(v_min=20.0, v_limit=30.0, width_bounds=(0.7, 3.0),
+                                 duty_bounds=(0.2, 0.8),
+                                 road=jaxhump.HumpRoad(h=0.03, A=0.0))
+obj = optimize.Objective(problem)
+u = jnp.asarray(np.stack([np.asarray(obj.to_u(x)) for x in start_points(problem, 4)]))
+opt = optax.adam(0.15)
+state = jax.vmap(opt.init)(u)
+step = _step_fn(obj, opt)
+t = time.perf_counter()
+out = jax.block_until_ready(step(u, state))
+first = time.perf_counter() - t
+w, c = [], []
+for _ in range(repeat):
+    t, p = time.perf_counter(), time.process_time()
+    out = jax.block_until_ready(step(u, state))
+    w.append(time.perf_counter() - t); c.append(time.process_time() - p)
+print("RESULT " + json.dumps({"file": jaxhump.__file__, "first_s": first, "step_s": min(w),
+                             "step_cpu_s": min(c),
+                             "grad": np.asarray(out[2]["grad_x"]).ravel().tolist()}))
+'''
+
+
+def _before_after(rev: str, repeat: int = 3) -> None:
+    """One search step of the issue's seed-layout problem on `rev` and now."""
+    with checkout(rev) as before:
+        b = run_worker(before, _STEP_WORKER, repeat)
+        a = run_worker(ROOT, _STEP_WORKER, repeat)
+    gb, ga = np.asarray(b["grad"]), np.asarray(a["grad"])
+    print(f"search step of jaxhump optimize --v-min 20 --v-limit 30 --width-bounds 0.7 3.0 "
+          f"--duty-bounds 0.2 0.8 (4 starts), before ({rev}) and after ({head()}):")
+    print(f"  wall {b['step_s']:.3f} -> {a['step_s']:.3f} s ({a['step_s'] / b['step_s']:.2f}x)"
+          f"   CPU {b['step_cpu_s']:.3f} -> {a['step_cpu_s']:.3f} s "
+          f"({a['step_cpu_s'] / b['step_cpu_s']:.2f}x)   first call (compilation) "
+          f"{b['first_s']:.1f} -> {a['first_s']:.1f} s")
+    print(f"  the steps' gradients: largest relative difference "
+          f"{float(np.max(np.abs(ga - gb) / np.abs(gb))):.1e}")
 
 
 def _best_of(fns, repeat=7):
@@ -50,7 +99,13 @@ def _peak_mb(jitted, *args):
     return (mem.temp_size_in_bytes + mem.argument_size_in_bytes + mem.output_size_in_bytes) / 2**20
 
 
-def main():
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--before", default="4f9161f",
+                        help="revision to compare with ('none': no comparison)")
+    args = parser.parse_args(argv)
+    if args.before != "none":
+        _before_after(args.before)
     problem = optimize.DesignProblem(
         initial={"width": 2.5, "duty": 0.25}, road=jaxhump.HumpRoad(h=0.03, A=0.0),
         above_weight=1.0, n_speeds=6, n_above=3, n_phases=2,
@@ -80,7 +135,7 @@ def main():
     print(f"gradient, forward mode      {1e3 * t_grad:8.1f} ms   = {t_grad / t_eval:.2f}x one "
           f"evaluation (target <= 4x; the default)")
     print(f"gradient, reverse mode      {1e3 * t_rev:8.1f} ms   = {t_rev / t_eval:.2f}x one "
-          f"evaluation (checkpointed adjoint)")
+          f"evaluation (JAX's reverse mode through the scan of steps)")
     print(f"central differences (2x{x.shape[0]})  {1e3 * t_fd:8.1f} ms   = "
           f"{t_fd / t_eval:.2f}x one evaluation")
     print(f"gradient vs central differences: max relative difference "
