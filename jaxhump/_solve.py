@@ -321,18 +321,25 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
         dys = jnp.where(filled[:, None], dys, 0.0)
     else:
         dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts_out, ys, args)
+    return _result(road, speed_ms, ts_out, ys, dys, sol.result,
+                   sol.stats["num_accepted_steps"], sol.result == diffrax.RESULTS.successful)
+
+
+def _result(road, speed_ms, ts, ys, dys, result, num_steps, solved) -> SimulationResult:
+    """The `SimulationResult` of a solve: `dys` the vector field at the saved states, `ok`
+    where `solved` and every state and acceleration is finite."""
     body_acc, pitch_acc = dys[:, 1], dys[:, 3]
     ok = (
-        (sol.result == diffrax.RESULTS.successful)
+        solved
         & jnp.all(jnp.isfinite(ys))
         & jnp.all(jnp.isfinite(body_acc))
         & jnp.all(jnp.isfinite(pitch_acc))
     )
     return SimulationResult(
-        ts=ts_out, ys=ys, body_acc=body_acc, pitch_acc=pitch_acc,
+        ts=ts, ys=ys, body_acc=body_acc, pitch_acc=pitch_acc,
         hump_period=_hump_period(road, speed_ms),
         speed_kmh=jnp.asarray(speed_ms, dtype=float) / KMH_TO_MS,
-        num_steps=sol.stats["num_accepted_steps"], result=sol.result, ok=ok,
+        num_steps=num_steps, result=result, ok=ok,
     )
 
 
@@ -431,21 +438,9 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     ts_out = jnp.concatenate([jnp.asarray(t_end), jnp.full(pad, jnp.inf)])
     ys = jnp.concatenate([ys, jnp.zeros((pad, ys.shape[-1]))])
     dys = jnp.concatenate([dys, jnp.zeros((pad, dys.shape[-1]))])
-    body_acc, pitch_acc = dys[:, 1], dys[:, 3]
     result = (diffrax.RESULTS.successful if n == n_need
               else diffrax.RESULTS.max_steps_reached)
-    ok = (
-        (n == n_need)
-        & jnp.all(jnp.isfinite(ys))
-        & jnp.all(jnp.isfinite(body_acc))
-        & jnp.all(jnp.isfinite(pitch_acc))
-    )
-    return SimulationResult(
-        ts=ts_out, ys=ys, body_acc=body_acc, pitch_acc=pitch_acc,
-        hump_period=_hump_period(road, speed_ms),
-        speed_kmh=jnp.asarray(speed_ms, dtype=float) / KMH_TO_MS,
-        num_steps=jnp.asarray(n), result=result, ok=ok,
-    )
+    return _result(road, speed_ms, ts_out, ys, dys, result, jnp.asarray(n), n == n_need)
 
 
 def describe_failure(result, speed_kmh: float, max_steps: int) -> str:
