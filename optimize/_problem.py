@@ -262,7 +262,7 @@ class DesignProblem:
         """The objective's numerics: smoothed model, fixed RK4 steps of `dt` in `solve`'s
         scan loop (forward and reverse derivatives are JAX's own through it)."""
         return jaxhump.SolverOptions(
-            solver=jaxhump.RK4(), dt=float(self.dt), max_steps=self.n_steps,
+            solver=jaxhump.RK4(), dt=float(self.dt), max_steps=self.n_steps + 2,
             smoothing=float(self.smoothing), max_humps=0, loop="scan",
         )
 

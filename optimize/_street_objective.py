@@ -3,8 +3,8 @@
 Every sample is one requirement's vehicle crossing one hump at one of the requirement's
 speeds: from rest on the level (the static equilibrium), `approach` metres before the hump,
 at constant speed, the record running until `settle` seconds after the rear wheel leaves
-the longest hump the bounds allow (the same record for every sample, so that all of a
-vehicle's samples are one vmapped solve). The model is the one the verification uses
+the longest hump the bounds allow (the same record for every sample, so that the samples of
+all vehicles with the same options are one vmapped solve). The model is the one the verification uses
 (enveloping included) with two differences that make it differentiable as a fixed
 computation: fixed RK4 steps of `dt` (the step grid does not move with the design, so the
 gradient is that of the discrete objective and matches finite differences) and, where the
@@ -94,7 +94,7 @@ class StreetObjective:
         self.n_steps = int(np.ceil(self.t_end / p.dt))
         self.t_end = self.n_steps * p.dt
         self.options = jaxhump.SolverOptions(
-            solver=jaxhump.RK4(), dt=float(p.dt), max_steps=self.n_steps,
+            solver=jaxhump.RK4(), dt=float(p.dt), max_steps=self.n_steps + 2,
             smoothing=float(p.smoothing), max_humps=0, loop="scan",
         ).resolved(span=self.t_end, max_humps=0)
         # Design variables the crossings depend on (all but the spacing), by position.
