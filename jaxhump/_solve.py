@@ -7,8 +7,8 @@ the design objective and its verification, the sweeps) describes its numerics wi
 Runge-Kutta method, optionally with a plain `lax.scan` (`SolverOptions.loop`). The default
 step limit (`default_max_steps`) and the bound on the humps whose corners the step-size
 controller is told (`AbstractRoad.humps_bound`) are computed here and in the road, nowhere
-else. The Lyapunov routine integrates another system (the
-tangent dynamics) and takes its controller settings from the same `SolverOptions`.
+else. The Lyapunov routine integrates another system (the tangent dynamics) and takes its
+controller settings from the same `SolverOptions`.
 """
 
 from __future__ import annotations

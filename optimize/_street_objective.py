@@ -4,8 +4,8 @@ Every sample is one requirement's vehicle crossing one hump at one of the requir
 speeds: from rest on the level (the static equilibrium), `approach` metres before the hump,
 at constant speed, the record running until `settle` seconds after the rear wheel leaves
 the longest hump the bounds allow (the same record for every sample, so that the samples of
-all vehicles with the same options are one vmapped solve). The model is the one the verification uses
-(enveloping included) with two differences that make it differentiable as a fixed
+all vehicles with the same options are one vmapped solve). The model is the one the
+verification uses (enveloping included) with two differences that make it differentiable as a fixed
 computation: fixed RK4 steps of `dt` (the step grid does not move with the design, so the
 gradient is that of the discrete objective and matches finite differences) and, where the
 vehicle has switches, the smoothing `smoothing`. The steps run in `solve`'s scan loop
