@@ -176,6 +176,16 @@ def test_scan_loop_takes_diffrax_fixed_steps(solver, road):
     np.testing.assert_allclose(res[1].body_acc, res[0].body_acc, rtol=1e-10, atol=1e-10)
 
 
+def test_entry_points_that_save_at_given_times_refuse_the_scan_loop():
+    opts = jaxhump.SolverOptions(dt=1e-3, loop="scan")
+    with pytest.raises(ValueError, match="loop = 'scan' is accepted by jaxhump.solve with "
+                                         "ts=None only"):
+        jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 50.0, 0.2, options=opts)
+    with pytest.raises(ValueError, match="simulate, scan_speeds and comfort_vs_speed"):
+        jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], t_end=0.3,
+                            options=opts, progress=False)
+
+
 def test_scan_loop_reports_the_step_limit_and_refuses_save_times():
     opts = jaxhump.SolverOptions(dt=1e-2, max_steps=10, loop="scan").resolved(
         span=0.2, max_humps=0)
