@@ -10,8 +10,10 @@ Two protocols, all methods in one run:
 Methods (the peers' right-hand side is written from the seed's equations in `_peers.py`, not
 from jaxhump's code, and checked against `jaxhump.vector_field` at the start):
 
-- jaxhump `scan_speeds` (Dopri8, the step controller told the corners), several rtol; its
-  compilation is done beforehand on a chunk of the same shape, so the time is the steady state;
+- jaxhump `scan_speeds` (Dopri8, the step controller told the corners), several rtol, and
+  its fixed-step path (`SolverOptions(loop="scan", dt=...)`: RK4 on a grid of steps laid on
+  every corner of both wheels), several dt; compilation is done beforehand on a chunk of the
+  same shape, so the time is the steady state;
 - CyRK's C++ DOP853 called from numba (`nbsolve2_ivp`, `cfunc` right-hand side), restarted at
   every corner of both wheels' trapezoids, several rtol (atol = rtol / 100 throughout);
 - numba fixed-step RK4, `dt = T / N`, several N;
@@ -114,12 +116,17 @@ class CompileTimer:
         self.active = False
 
 
-def jaxhump_scan(speeds, proto, rtol, chunk_size=64):
+def jaxhump_scan(speeds, proto, rtol, chunk_size=64, dt=None):
+    """The adaptive scan at `rtol`, or with `dt` the fixed-step one (RK4 on the corners)."""
     import jaxhump
 
+    if dt is None:
+        options = jaxhump.SolverOptions(rtol=rtol, atol=rtol * 1e-2)
+    else:
+        options = jaxhump.SolverOptions(loop="scan", dt=dt)
     return jaxhump.scan_speeds(
         jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, t_end=proto["t_end"],
-        t_transient=proto["t_first"], x0="seed", rtol=rtol, atol=rtol * 1e-2,
+        t_transient=proto["t_first"], x0="seed", options=options,
         samples_per_period=1, classify=False, progress=False, chunk_size=chunk_size,
     )
 
@@ -253,20 +260,24 @@ def run_protocol(name, proto, opts, timer, rows):
         pts = _peers.rk4_scan(params, y0, t_end, t_first, n_per)
         add("numba RK4", f"N = {n_per}", t.read(), [pts[i] for i in sub])
 
-    for rtol in opts.jax_rtols if name == "seed" else opts.jax_rtols[:2]:
+    runs = [("jaxhump scan_speeds", f"rtol {r:g}", dict(rtol=r))
+            for r in (opts.jax_rtols if name == "seed" else opts.jax_rtols[:2])]
+    runs += [("jaxhump fixed steps", f"dt {dt:g}", dict(rtol=None, dt=dt))
+             for dt in opts.jax_dts]
+    for method, setting, kw in runs:
         with timer:
             t = time.perf_counter()
-            jaxhump_scan(warm_speeds(speeds, 64), proto, rtol)
+            jaxhump_scan(warm_speeds(speeds, 64), proto, **kw)
             t_warm = time.perf_counter() - t
         compile_s = timer.total
         with timer:
             t = Clock()
-            ds = jaxhump_scan(speeds, proto, rtol)
+            ds = jaxhump_scan(speeds, proto, **kw)
             t_run = t.read()
         if timer.count:
-            print(f"  (jaxhump rtol {rtol:g}: {timer.count} compilation(s) in the timed call)")
+            print(f"  (jaxhump {setting}: {timer.count} compilation(s) in the timed call)")
         pts = jaxhump_points(ds)
-        add("jaxhump scan_speeds", f"rtol {rtol:g}", t_run, [pts[i] for i in sub],
+        add(method, setting, t_run, [pts[i] for i in sub],
             {"compile_s": compile_s, "warmup_call_s": t_warm,
              "steps_per_speed": float(ds.num_steps.mean())})
 
@@ -289,7 +300,8 @@ def plot(rows, path):
     if not names:  # e.g. --protocols none (the compilation figures only)
         return
     fig, axes = plt.subplots(1, len(names), figsize=(6.0 * len(names), 4.6), squeeze=False)
-    style = {"jaxhump scan_speeds": "o-", "CyRK DOP853": "s-", "numba RK4": "^-",
+    style = {"jaxhump scan_speeds": "o-", "jaxhump fixed steps": "P-", "CyRK DOP853": "s-",
+             "numba RK4": "^-",
              "SciPy DOP853": "D", "SciPy RK45": "v--"}
     for ax, name in zip(axes[0], names):
         sel = [r for r in rows if r["protocol"] == name]
@@ -301,8 +313,9 @@ def plot(rows, path):
             ax.loglog([r["err_x_b"] for r in rr], [r["cpu_s"] for r in rr], style[method],
                       label=method + (" (scaled)" if rr[0]["scaled"] else ""))
             for r in rr:
-                ax.annotate(r["setting"].replace("rtol ", ""), (r["err_x_b"], r["cpu_s"]),
-                            fontsize=7, xytext=(3, 3), textcoords="offset points")
+                label = r["setting"].replace("rtol ", "").replace("dt ", "")
+                ax.annotate(label, (r["err_x_b"], r["cpu_s"]), fontsize=7, xytext=(3, 3),
+                            textcoords="offset points")
         ax.set_xlabel("max error of x_b at the Poincare points [m]")
         ax.set_ylabel("CPU time for all speeds [s] (shared machine: CPU, not wall)")
         ax.set_title(f"protocol: {name}")
@@ -317,20 +330,22 @@ def summary(rows):
     an x_b error no larger than jaxhump's (None if no peer run is that accurate)."""
     lines = []
     for r in rows:
-        if r["method"] != "jaxhump scan_speeds":
+        if not r["method"].startswith("jaxhump"):
             continue
         for peer in ("CyRK DOP853", "numba RK4"):
             cand = [q for q in rows if q["protocol"] == r["protocol"] and q["method"] == peer
                     and q["err_x_b"] <= r["err_x_b"]]
             if cand:
                 best = min(cand, key=lambda q: q["time_s"])
-                lines.append(f"  {r['protocol']}: jaxhump {r['setting']} (x_b {r['err_x_b']:.1e} "
+                lines.append(f"  {r['protocol']}: {r['method']} {r['setting']} (x_b "
+                             f"{r['err_x_b']:.1e} "
                              f"m) {r['time_s']:.1f} s / {peer} {best['setting']} (x_b "
                              f"{best['err_x_b']:.1e} m) {best['time_s']:.2f} s = "
                              f"{r['time_s'] / best['time_s']:.2f}x wall, "
                              f"{r['cpu_s'] / best['cpu_s']:.2f}x CPU")
             else:
-                lines.append(f"  {r['protocol']}: jaxhump {r['setting']}: no {peer} run as "
+                lines.append(f"  {r['protocol']}: {r['method']} {r['setting']}: no {peer} "
+                             f"run as "
                              f"accurate")
     return lines
 
@@ -343,11 +358,16 @@ def main() -> None:
     ap.add_argument("--out", default=str(HERE / "out"))
     ap.add_argument("--cache-child", choices=("cold", "warm"), help=argparse.SUPPRESS)
     ap.add_argument("--rtol-cache", type=float, default=1e-8, help=argparse.SUPPRESS)
+    ap.add_argument("--jax-rtols", type=float, nargs="+", help="jaxhump adaptive rtols")
+    ap.add_argument("--jax-dts", type=float, nargs="+", help="jaxhump fixed steps dt, s")
     opts = ap.parse_args()
     if opts.cache_child:
         cache_child(opts.cache_child, opts.quick, opts.rtol_cache)
         return
-    opts.jax_rtols = [1e-6, 1e-8] if opts.quick else [1e-6, 1e-8, 1e-10]
+    if opts.jax_rtols is None:
+        opts.jax_rtols = [1e-6, 1e-8] if opts.quick else [1e-6, 1e-8, 1e-10]
+    if opts.jax_dts is None:
+        opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
     opts.cyrk_rtols = [1e-5, 1e-7, 1e-9] if opts.quick else [1e-5, 1e-6, 1e-7, 1e-8, 1e-9,
                                                                1e-10]
     opts.rk4_steps = [128, 512] if opts.quick else [256, 1024]

@@ -50,6 +50,7 @@ import numpy as np
 from ._batch import map_chunked, report_failures
 from ._metrics import SPEED_ATTRS, metric_attrs, settings_attrs
 from ._road import AbstractRoad, HumpRoad
+from ._scan_fixed import FixedProtocol, phase_grid, scan_chunk_fixed, start_periods
 from ._simulate import check_model, initial_state, solver_options
 from ._solve import KinkTimes, SolverOptions, solve
 from ._validation import KMH_TO_MS, check_int, check_real, check_speeds
@@ -309,6 +310,11 @@ def scan_speeds(
             trapezoid's corners). Its `max_steps` is the limit per segment (one hump
             period), by default from the segment's length; its default adjoint here is
             `diffrax.ForwardMode` (no gradients through a scan; a plain loop is faster).
+            `SolverOptions(loop="scan", dt=...)` integrates in fixed steps laid on every
+            corner of both wheels instead (RK4 unless `solver` names another explicit
+            Runge-Kutta method; `dt` the largest step, s, at the slowest speed; see
+            `jaxhump._scan_fixed`): several times faster for the same error on the seed's
+            road, but with no error control (check by halving `dt`).
         solver, rtol, atol, dt, max_steps, smoothing: shorthand for those fields of
             `options` (a keyword that is not None replaces the field).
         on_failure: "raise" (default): `SolverError` naming the failed speeds; "nan": mark
@@ -352,7 +358,7 @@ def scan_speeds(
     speeds = _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
                                samples_per_period, chunk_size, on_failure)
     options = solver_options(options, solver=solver, rtol=rtol, atol=atol, dt=dt,
-                             max_steps=max_steps, smoothing=smoothing)
+                             max_steps=max_steps, smoothing=smoothing, scan_loop=True)
     if lyapunov:
         _check_lyapunov_options(lyapunov_options or {})
     x0s, x0_kind = _resolve_x0(vehicle, x0, speeds.size)
@@ -367,7 +373,6 @@ def scan_speeds(
             f"the window [t_transient, t_end] = [{float(t_transient):g}, {float(t_end):g}] s "
             f"holds fewer than 2 hump periods at {bad[:5].tolist()} km/h; lengthen t_end"
         )
-    n_transient = int(np.max(np.ceil(t_first / period - 1e-9))) if np.any(t_first > 0) else 0
     n_record = int(np.max(counts)) - 1
     seg = float(np.max(period))
     wheelbase = float(vehicle.wheelbase)
@@ -376,31 +381,50 @@ def scan_speeds(
         max_humps=road.humps_bound(float(np.max(v_ms)), wheelbase, 0.0,
                                    seg + wheelbase / float(np.min(v_ms))),
     )
-    proto = _Protocol(n_transient=_bucket(n_transient), n_record=_bucket(n_record),
-                      samples_per_period=int(samples_per_period), options=options)
-    # The counts are traced arguments (one value for the whole scan): nearby t_end and
-    # t_transient share the program compiled for their buckets.
-    n_tr, n_rec = jnp.asarray(float(n_transient)), jnp.asarray(float(n_record))
+    extra_attrs = {}
+    if options.loop == "scan":
+        phases, is_sample = phase_grid(road, wheelbase, seg, float(options.dt),
+                                       int(samples_per_period))
+        k_start = start_periods(road, period, m_first)
+        n_periods = int(np.max(m_first + counts - 1 - k_start))
+        fixed = FixedProtocol(n_periods=_bucket(n_periods), n_record=_bucket(n_record),
+                              options=options)
+        extra_attrs["steps_per_period"] = int(phases.size - 1)
+        phases, is_sample = jnp.asarray(phases), jnp.asarray(is_sample)
 
-    def chunk(*a):
-        points, *rest = _scan_chunk(vehicle, road, *a, n_tr, n_rec, proto)
-        return (np.asarray(points)[:, :n_record + 1], *rest)  # the bucket's padding off
+        def chunk(*a):
+            points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, fixed)
+            return (np.asarray(points)[:, :n_record + 1], *rest)
 
-    out = map_chunked(
-        chunk, [v_ms, x0s, m_first, counts.astype(float)], chunk_size=chunk_size,
-        progress=progress, desc="scan", unit="speed", name="scan_speeds",
-    )
+        columns = [v_ms, x0s, m_first, counts.astype(float), k_start]
+        what = "the state became non-finite (fixed steps)"
+        hint = "use a smaller dt, adaptive steps (dt=None) or pass on_failure='nan'"
+    else:
+        n_transient = int(np.max(np.ceil(t_first / period - 1e-9))) \
+            if np.any(t_first > 0) else 0
+        proto = _Protocol(n_transient=_bucket(n_transient), n_record=_bucket(n_record),
+                          samples_per_period=int(samples_per_period), options=options)
+        # The counts are traced arguments (one value for the whole scan): nearby t_end and
+        # t_transient share the program compiled for their buckets.
+        n_tr, n_rec = jnp.asarray(float(n_transient)), jnp.asarray(float(n_record))
+
+        def chunk(*a):
+            points, *rest = _scan_chunk(vehicle, road, *a, n_tr, n_rec, proto)
+            return (np.asarray(points)[:, :n_record + 1], *rest)  # the bucket's padding off
+
+        columns = [v_ms, x0s, m_first, counts.astype(float)]
+        what = (f"the solver failed (step limit {options.max_steps} per hump period reached, "
+                f"step size collapsed or state non-finite)")
+        hint = "raise max_steps, loosen rtol/atol or pass on_failure='nan'"
+
+    out = map_chunked(chunk, columns, chunk_size=chunk_size, progress=progress, desc="scan",
+                      unit="speed", name="scan_speeds")
     points, sumsq, sumsq_y, ok, steps = out.outputs
     n_done = out.n_done
     speeds, counts, x0s = speeds[:n_done], counts[:n_done], x0s[:n_done]
     t_first, period = t_first[:n_done], period[:n_done]
 
-    failed = report_failures(
-        speeds, ok, on_failure=on_failure,
-        what=(f"the solver failed (step limit {options.max_steps} per hump period reached, "
-              f"step size collapsed or state non-finite)"),
-        hint="raise max_steps, loosen rtol/atol or pass on_failure='nan'",
-    )
+    failed = report_failures(speeds, ok, on_failure=on_failure, what=what, hint=hint)
     points[failed] = np.nan
     # Padding past each speed's window is NaN by design (see n_valid).
     points[np.arange(n_record + 1)[None, :] >= counts[:, None]] = np.nan
@@ -443,6 +467,7 @@ def scan_speeds(
             **settings_attrs(vehicle, road),
             "t_end": float(t_end), "t_transient": float(t_transient), "x0": x0_kind,
             **options.attrs(),
+            **extra_attrs,
             "samples_per_period": int(samples_per_period),
             "protocol": "Poincare points at t_on + k*T in [t_transient, t_end], from x0 at t=0",
             "complete": int(out.complete),

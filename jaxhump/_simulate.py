@@ -63,20 +63,22 @@ def check_model(vehicle, road) -> None:
 
 
 def solver_options(options, *, solver=None, rtol=None, atol=None, dt=None, max_steps=None,
-                   smoothing=None, adjoint=None, max_humps=None) -> SolverOptions:
+                   smoothing=None, adjoint=None, max_humps=None,
+                   scan_loop: bool = False) -> SolverOptions:
     """`options` with the entry points' solver keywords applied (those not None).
 
-    The entry points save at given times, so the scan loop (which saves every step) is
-    refused here, before anything is traced.
+    `simulate` and `comfort_vs_speed` save at given times, so the scan loop (which saves
+    every step) is refused for them here, before anything is traced; `scan_speeds` has a
+    fixed-step path of its own for it (`scan_loop=True`).
     """
     options = SolverOptions.from_keywords(
         options, solver=solver, rtol=rtol, atol=atol, dt=dt, max_steps=max_steps,
         smoothing=smoothing, adjoint=adjoint, max_humps=max_humps,
     )
-    if options.loop != "diffrax":
+    if options.loop != "diffrax" and not scan_loop:
         raise ValueError(
-            f"loop = {options.loop!r} is accepted by jaxhump.solve with ts=None only (the "
-            f"design objectives); simulate, scan_speeds and comfort_vs_speed save at given "
+            f"loop = {options.loop!r} is accepted by jaxhump.solve with ts=None (the design "
+            f"objectives) and by scan_speeds; simulate and comfort_vs_speed save at given "
             f"times: use loop = 'diffrax'"
         )
     return options

@@ -187,7 +187,7 @@ class SolverOptions(eqx.Module):
         solver = self.solver if self.solver is not None else default_solver(self.dt)
         return {"solver": type(solver).__name__, "rtol": float(self.rtol),
                 "atol": float(self.atol), "dt": "adaptive" if self.dt is None else float(self.dt),
-                "smoothing": float(self.smoothing)}
+                "smoothing": float(self.smoothing), "loop": self.loop}
 
 
 #: Humps listed to the step controller when the speed or the layout is traced (no bound
@@ -343,6 +343,49 @@ def _result(road, speed_ms, ts, ys, dys, result, num_steps, solved) -> Simulatio
     )
 
 
+def erk_coefficients(solver: diffrax.AbstractERK):
+    """`(c, a, b)` of an explicit Runge-Kutta solver's tableau, as NumPy arrays.
+
+    `c` has the first stage's 0 in front (shape (stages,)), `a[j - 1]` is the row of stage
+    `j` (shape (j,)) and `b` the weights of the solution (shape (stages,)).
+    """
+    tableau = solver.tableau
+    c = np.concatenate([[0.0], np.asarray(tableau.c, dtype=float)])
+    a = [np.asarray(row, dtype=float) for row in tableau.a_lower]
+    b = np.asarray(tableau.b_sol, dtype=float)
+    return c, a, b
+
+
+def erk_step(coefficients, y, t, h, stage_inputs, args_of):
+    """One explicit Runge-Kutta step of the vector field, from `t` (s) over `h` (s).
+
+    Args:
+        coefficients: `(c, a, b)` from `erk_coefficients`.
+        y: state, shape (8,).
+        t, h: start and length of the step, s.
+        stage_inputs: the road input of each stage (`_Inputs` whose fields have a leading
+            axis of one entry per stage).
+        args_of: maps one stage's `_Inputs` to the vector field's `ModelArgs`.
+
+    Returns:
+        `(y_next, k1)`: the state after the step and the vector field at its start.
+    """
+    c, a, b = coefficients
+    k = []
+    for j in range(c.size):
+        yj = y
+        for l_, coeff in enumerate(a[j - 1] if j > 0 else ()):
+            if coeff != 0.0:
+                yj = yj + (h * coeff) * k[l_]
+        uj = jax.tree.map(lambda v, j=j: v[j], stage_inputs)
+        k.append(vector_field(t + c[j] * h, yj, args_of(uj)))
+    y_next = y
+    for j, coeff in enumerate(b):
+        if coeff != 0.0:
+            y_next = y_next + (h * coeff) * k[j]
+    return y_next, k[0]
+
+
 class _Inputs(AbstractRoad):
     """The road input of one instant, already evaluated: what `solve`'s scan loop hands the
     vector field at each stage (`wheel_inputs` returns it whatever `t`)."""
@@ -394,10 +437,7 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
         t_end[-1] = t1
     t_start = np.concatenate([[t0], t_end[:-1]])
     h = t_end - t_start
-    tableau = options.solver.tableau
-    c = np.concatenate([[0.0], np.asarray(tableau.c, dtype=float)])
-    a = [np.asarray(row, dtype=float) for row in tableau.a_lower]
-    b = np.asarray(tableau.b_sol, dtype=float)
+    c, a, b = erk_coefficients(options.solver)
     eps = options.smoothing
     wheelbase = vehicle.wheelbase
 
@@ -416,18 +456,7 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
 
     def step(y, xs):
         t_i, h_i, u = xs
-        k = []
-        for j in range(c.size):
-            yj = y
-            for l_, coeff in enumerate(a[j - 1] if j > 0 else ()):
-                if coeff != 0.0:
-                    yj = yj + (h_i * coeff) * k[l_]
-            uj = jax.tree.map(lambda v, j=j: v[j], u)
-            k.append(vector_field(t_i + c[j] * h_i, yj, args_of(uj)))
-        y_next = y
-        for j, coeff in enumerate(b):
-            if coeff != 0.0:
-                y_next = y_next + (h_i * coeff) * k[j]
+        y_next, _ = erk_step((c, a, b), y, t_i, h_i, u, args_of)
         return y_next, y_next
 
     _, ys = jax.lax.scan(step, jnp.asarray(y0, dtype=float),

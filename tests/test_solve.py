@@ -178,12 +178,11 @@ def test_scan_loop_takes_diffrax_fixed_steps(solver, road):
 
 def test_entry_points_that_save_at_given_times_refuse_the_scan_loop():
     opts = jaxhump.SolverOptions(dt=1e-3, loop="scan")
-    with pytest.raises(ValueError, match="loop = 'scan' is accepted by jaxhump.solve with "
-                                         "ts=None only"):
+    with pytest.raises(ValueError, match="simulate and comfort_vs_speed save at given times"):
         jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 50.0, 0.2, options=opts)
-    with pytest.raises(ValueError, match="simulate, scan_speeds and comfort_vs_speed"):
-        jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], t_end=0.3,
-                            options=opts, progress=False)
+    with pytest.raises(ValueError, match="simulate and comfort_vs_speed save at given times"):
+        jaxhump.comfort_vs_speed(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], options=opts,
+                                 progress=False)
 
 
 def test_scan_loop_reports_the_step_limit_and_refuses_save_times():

@@ -1,0 +1,194 @@
+"""Speed scans in fixed steps laid on the road's corners (`SolverOptions(loop="scan")`).
+
+The exact road's input is smooth between the corners of the humps under either wheel and
+its slope jumps at them, so a Runge-Kutta step that spans a corner loses its order (seed
+road: fixed-step RK4 converges at order 0.74 when its steps ignore the corners). In hump
+periods the corners are at the same phases at every speed (positions along the road, divided
+by the spacing), so one grid of step nodes over a period, in fractions of it, serves every
+speed of a scan: the nodes are every corner of both wheels, the zone's edges and the body
+acceleration's sample times, and each piece between two of them is cut into equal steps of
+at most `dt` seconds at the scan's slowest speed (faster speeds take proportionally shorter
+steps). Every step then lies inside one smooth piece of the road.
+
+The steps run as a `lax.scan` of an explicit Runge-Kutta tableau (RK4 by default) over the
+steps of a period, inside a `lax.scan` over the periods, vmapped over the speeds of a chunk:
+no step-size controller, no rejected steps, no clipping and no save-time interpolation.
+The road input of every stage of a period is evaluated in one vectorised call before its
+steps; a stage on a node takes the input of the step's own piece (it is evaluated a
+`1e-9` fraction of the step inside it), so the input's jump at a corner is never read from
+the wrong side. The one kink no grid can know is the suspension dampers' switch
+(`c_u != c_d`, at zero relative velocity): it limits the order where it falls inside a step.
+
+Accuracy is set by `dt`, not by a tolerance: there is no error estimate. Check a result by
+halving `dt` (the benchmark `benchmarks/bench_accuracy.py` gives the error against `dt` on
+the seed's protocol). A state that becomes non-finite is reported as a failed speed.
+
+Protocol (the same as `scan_speeds`'s adaptive path): each speed starts from its `x0` at
+`t = 0`, and its periods are `[t_on + k T, t_on + (k + 1) T]`, the first one cut at `t = 0`;
+Poincare point `i` is the state at `t_on + (m_first + i) T`. The body acceleration and the
+states for the RMS are sampled at the fractions `j / samples_per_period`, `j = 1 ... n`, of
+each recorded period, as in the adaptive path.
+"""
+
+from __future__ import annotations
+
+import math
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from ._road import AbstractRoad
+from ._solve import SolverOptions, _Inputs, erk_coefficients, erk_step
+from ._vector_field import ModelArgs, vector_field
+from ._vehicle import Vehicle
+
+__all__ = ["FixedProtocol", "phase_grid", "scan_chunk_fixed", "start_periods"]
+
+#: Phases (fractions of a period) closer than this are one node.
+_MERGE = 1e-9
+#: A stage on a step's end is evaluated this fraction of the step inside it.
+_INSIDE = 1e-9
+
+
+class FixedProtocol(eqx.Module):
+    """Static shape of a fixed-step scan: the same for every chunk, so it compiles once."""
+
+    n_periods: int  # bucket of the periods per speed (a power of two)
+    n_record: int  # bucket of the recorded periods per speed (Poincare points - 1)
+    options: SolverOptions
+
+
+def phase_grid(road: AbstractRoad, wheelbase: float, period_max: float, dt: float,
+               samples_per_period: int) -> tuple[np.ndarray, np.ndarray]:
+    """Step nodes over one hump period, shared by every speed.
+
+    Args:
+        road: a periodic road.
+        wheelbase: `l_f + l_r`, m.
+        period_max: the longest hump period of the scan (its slowest speed), s.
+        dt: the largest step at that speed, s.
+        samples_per_period: sample times of the RMS per period (nodes too).
+
+    Returns:
+        `(phases, is_sample)`: the nodes as fractions of a period, increasing from 0 to 1,
+        shape (M + 1,), and for each of the M steps 1.0 where it starts on one of the
+        sample times `j / samples_per_period`, `j = 1 ... n - 1` (else 0.0), shape (M,);
+        the sample `j = n` is the period's end.
+    """
+    # The corners at 1 m/s over the zone's first periods, until both wheels are inside:
+    # taken modulo the period, they are the corners of every later period too.
+    period = float(road.hump_period(1.0))
+    origin = float(road.phase_origin)
+    n_span = math.ceil(abs(wheelbase) / period) + 2
+    t0, t1 = origin - period, origin + n_span * period
+    max_humps = road.humps_bound(1.0, wheelbase, t0, t1)
+    times = np.asarray(road.kink_times(1.0, wheelbase, t0, t1, max_humps), dtype=float)
+    times = times[np.isfinite(times)]
+    samples = np.arange(samples_per_period) / samples_per_period
+    phases = np.concatenate([np.mod((times - origin) / period, 1.0), samples])
+    inner_samples = samples[1:]  # the last sample, at the period's end, is taken apart
+    phases = np.where(phases > 1.0 - _MERGE, 0.0, phases)
+    phases = np.unique(np.concatenate([phases, [0.0, 1.0]]))
+    phases = phases[np.concatenate([[True], np.diff(phases) > _MERGE])]
+    phases[-1] = 1.0
+    nodes, sample = [0.0], []
+    for lo, hi in zip(phases[:-1], phases[1:]):
+        n = max(1, math.ceil((hi - lo) * period_max / dt - 1e-9))
+        nodes.extend(lo + (hi - lo) * np.arange(1, n + 1) / n)
+        starts_on_sample = bool(np.any(np.abs(inner_samples - lo) <= _MERGE))
+        sample.extend([1.0 if starts_on_sample else 0.0] + [0.0] * (n - 1))
+    nodes = np.asarray(nodes)
+    nodes[-1] = 1.0
+    return nodes, np.asarray(sample)
+
+
+def start_periods(road: AbstractRoad, period: np.ndarray, m_first: np.ndarray) -> np.ndarray:
+    """Index `k` of the period `[t_on + k T, t_on + (k + 1) T]` that holds `t = 0`, per speed
+    (at most `m_first`, so the first Poincare point is never before the start)."""
+    origin = float(road.phase_origin)
+    return np.minimum(np.floor(-origin / period + 1e-9), m_first)
+
+
+def _one_speed(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, k_start, m_first, count,
+               j_chunk, phases, is_sample, proto: FixedProtocol):
+    """Integrate one speed; returns Poincare points, sums of squares, status and steps."""
+    options = proto.options
+    coefficients = erk_coefficients(options.solver)
+    offsets, stage_of = np.unique(coefficients[0], return_inverse=True)
+    inside = np.clip(offsets, _INSIDE, 1.0 - _INSIDE)
+    n_steps = phases.shape[0] - 1
+    period = road.hump_period(speed_ms)
+    origin = road.phase_origin
+    wheelbase = vehicle.wheelbase
+    n_periods = m_first + count - 1.0 - k_start
+    last_recorded = m_first + count - 2.0
+
+    deflections = vehicle.static_deflections()  # once, not at every evaluation
+
+    def args_of(u):
+        return ModelArgs(vehicle=vehicle, road=u, speed=speed_ms, smoothing=options.smoothing,
+                         deflections=deflections)
+
+    def run(carry, j):
+        y, ok, steps, sumsq, sumsq_y, points = carry
+        k = k_start + j
+        t_nodes = jnp.maximum(origin + (k + phases) * period, 0.0)
+        t_nodes = t_nodes.at[0].set(jnp.where(j == 0, 0.0, t_nodes[0]))
+        t_i, h = t_nodes[:-1], jnp.diff(t_nodes)
+        grid = road.wheel_inputs(t_i[:, None] + inside[None, :] * h[:, None], speed_ms,
+                                 wheelbase)
+        u = _Inputs(*(x[:, stage_of] for x in grid))  # fields (steps, stages)
+
+        def step(y, xs):
+            t, dt, u_i = xs
+            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, args_of)
+            return y_next, (y, k1[1])
+
+        y_new, (y_nodes, acc) = jax.lax.scan(step, y, (t_i, h, u))
+        active = j < n_periods
+        good = jnp.all(jnp.isfinite(y_new))
+        recorded = active & (k >= m_first) & (k <= last_recorded)
+        w = jnp.where(recorded & good, is_sample, 0.0)
+        # The last sample is the period's end (the body's acceleration does not depend on
+        # the road input, so which side of a corner it is read on does not matter).
+        acc_end = vector_field(t_nodes[-1], y_new, ModelArgs(
+            vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing))[1]
+        w_end = jnp.where(recorded & good, 1.0, 0.0)
+        sumsq = sumsq + jnp.sum(w * acc**2) + w_end * acc_end**2
+        sumsq_y = sumsq_y + jnp.sum(w[:, None] * y_nodes**2, axis=0) + w_end * y_new**2
+        ok = ok & (good | ~active)
+        # After a failure, carry on from the last good state and remember the failure.
+        y = jnp.where(active & good, y_new, y)
+        index = k + 1.0 - m_first
+        write = active & (index >= 0)
+        row = jnp.where(write, index, points.shape[0]).astype(jnp.int32)
+        points = points.at[row].set(y, mode="drop")
+        steps = steps + jnp.where(active, n_steps, 0)
+        return y, ok, steps, sumsq, sumsq_y, points
+
+    def period_step(carry, j):
+        # The predicate is common to the chunk, so under `vmap` this stays a conditional.
+        return jax.lax.cond(j < j_chunk, lambda c: run(c, j), lambda c: c, carry), None
+
+    y0 = jnp.asarray(y0, dtype=float)
+    points = jnp.zeros((proto.n_record + 1, y0.shape[0]))
+    points = points.at[0].set(jnp.where(m_first == k_start, y0, 0.0))
+    init = (y0, jnp.asarray(True), jnp.asarray(0, dtype=jnp.int64), jnp.asarray(0.0),
+            jnp.zeros_like(y0), points)
+    (y, ok, steps, sumsq, sumsq_y, points), _ = jax.lax.scan(
+        period_step, init, jnp.arange(proto.n_periods, dtype=float)
+    )
+    return points, sumsq, sumsq_y, ok, steps
+
+
+@eqx.filter_jit
+def scan_chunk_fixed(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases,
+                     is_sample, proto: FixedProtocol):
+    """One chunk of a fixed-step scan (see the module docstring); arrays over the chunk."""
+    j_chunk = jnp.max(m_first + counts - 1.0 - k_start)
+    return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, 0, None, None, None, None))(
+        vehicle, road, speeds_ms, y0s, k_start, m_first, counts, j_chunk, phases, is_sample,
+        proto,
+    )

@@ -1,0 +1,109 @@
+"""Speed scans in fixed steps laid on the corners (`SolverOptions(loop="scan")`).
+
+Checked against the independent SciPy reference of `test_core_reference` (DOP853 at rtol
+1e-11, restarted at every corner), against the adaptive scan, and for its grid, its
+convergence in `dt` and its failure reports.
+"""
+
+import numpy as np
+import pytest
+from test_core_reference import SEED_ROAD, TABLE1, reference_solution
+
+import jaxhump
+from jaxhump._scan_fixed import phase_grid
+
+SPEEDS = [47.6, 63.0]
+PROTOCOL = dict(t_end=2.0, t_transient=0.8, x0="seed", progress=False, classify=False)
+
+
+def fixed(dt, **kw):
+    return jaxhump.SolverOptions(loop="scan", dt=dt, **kw)
+
+
+def test_matches_the_independent_reference():
+    veh = jaxhump.Vehicle(**TABLE1)
+    road = jaxhump.HumpRoad(**SEED_ROAD)
+    ds = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(5e-4), **PROTOCOL)
+    assert ds.attrs["loop"] == "scan" and ds.attrs["solver"] == "RK4"
+    for i, v in enumerate(SPEEDS):
+        n = int(ds.n_valid[i])
+        ts = float(ds.t_first[i]) + float(ds.hump_period[i]) * np.arange(n)
+        ref = reference_solution(TABLE1, SEED_ROAD, v, "seed", rear_lead=False,
+                                 ts=np.concatenate([[0.0], ts]))[1:]  # from t = 0
+        got = ds.poincare.values[i, :n]
+        assert np.ptp(ref[:, 0]) > 1e-3  # the body really moves
+        assert np.max(np.abs(got[:, 0] - ref[:, 0])) < 1e-7  # m
+        assert np.max(np.abs(got[:, 2] - ref[:, 2])) < 1e-7  # rad
+
+
+@pytest.mark.parametrize("road_kw", [
+    dict(t_on=0.37),                      # the zone starts after t = 0
+    dict(t_on=-0.2, n_humps=20),          # started before t = 0, and it ends
+    dict(rear_wheel="seed"),              # eq. 5 as printed: the rear wheel leads
+])
+def test_agrees_with_the_adaptive_scan(road_kw):
+    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad(**road_kw)
+    ref = jaxhump.scan_speeds(veh, road, SPEEDS, rtol=1e-11, atol=1e-13, **PROTOCOL)
+    got = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(5e-4), **PROTOCOL)
+    np.testing.assert_array_equal(got.n_valid, ref.n_valid)
+    np.testing.assert_array_equal(got.t_first, ref.t_first)
+    scale = np.sqrt(np.nanmean(ref.poincare.values**2, axis=(0, 1)))
+    err = np.nanmax(np.abs(got.poincare.values - ref.poincare.values), axis=(0, 1)) / scale
+    assert np.all(err < 1e-5), err
+    # The RMS samples the same times as the adaptive path's.
+    np.testing.assert_allclose(got.rms_body_acc, ref.rms_body_acc, rtol=1e-7)
+    np.testing.assert_allclose(got.rms_state, ref.rms_state, rtol=1e-6)
+
+
+def test_converges_as_the_steps_shrink():
+    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    ref = jaxhump.scan_speeds(veh, road, SPEEDS, rtol=1e-12, atol=1e-14, **PROTOCOL)
+
+    def error(dt):
+        got = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(dt), **PROTOCOL)
+        return np.nanmax(np.abs(got.poincare.values[..., 0] - ref.poincare.values[..., 0]))
+
+    coarse, fine = error(4e-3), error(2.5e-4)
+    # No step spans a corner, but the dampers' switch (c_u != c_d) falls inside steps: where
+    # in its step it falls changes with dt, so the error falls unevenly (measured: 9.3e-8 m
+    # at 4 ms, 2.9e-9 at 0.5 ms, 1.6e-9 at 0.25 ms, 1.2e-10 at 0.125 ms).
+    assert fine < 5e-9 and fine < coarse / 16.0, (coarse, fine)
+
+
+def test_grid_holds_every_corner_and_sample():
+    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad(s1=0.45, s2=0.75)
+    wb = float(veh.wheelbase)
+    T = float(road.hump_period(45.0 / 3.6))
+    phases, is_sample = phase_grid(road, wb, T, 2e-3, 4)
+    assert phases[0] == 0.0 and phases[-1] == 1.0 and np.all(np.diff(phases) > 0)
+    assert np.max(np.diff(phases)) * T <= 2e-3 * (1 + 1e-12)
+    s, a = float(road.width), 0.25 * float(road.s1)
+    corners = np.array([0.0, a, float(road.s1) - a, float(road.s1)]) / s
+    for c in np.concatenate([corners, np.mod(corners + wb / s, 1.0), [0.25, 0.5, 0.75]]):
+        assert np.min(np.abs(phases - c)) < 1e-12, c
+    starts = phases[:-1][is_sample == 1.0]
+    np.testing.assert_allclose(starts, [0.25, 0.5, 0.75], atol=1e-12)
+
+
+def test_a_street_of_round_top_humps():
+    veh = jaxhump.Vehicle()
+    road = jaxhump.Street.periodic(jaxhump.RoundTop(h=0.05, length=3.7), 12.0, first_at=4.0)
+    kw = dict(t_end=6.0, t_transient=2.0, progress=False, classify=False)
+    ref = jaxhump.scan_speeds(veh, road, [25.0, 40.0], rtol=1e-10, atol=1e-12, **kw)
+    got = jaxhump.scan_speeds(veh, road, [25.0, 40.0], options=fixed(1e-3), **kw)
+    assert np.nanmax(np.abs(got.poincare.values[..., 0] - ref.poincare.values[..., 0])) < 1e-7
+    np.testing.assert_allclose(got.rms_body_acc, ref.rms_body_acc, rtol=1e-6)
+
+
+def test_a_diverging_integration_is_reported():
+    # Humps 60 m apart at 20-30 km/h: a period of 7-11 s, and steps of 0.5 s, far beyond
+    # RK4's stability limit for the wheel hop (about 60 rad/s).
+    veh = jaxhump.Vehicle()
+    road = jaxhump.Street.periodic(jaxhump.RoundTop(), 60.0)
+    kw = dict(t_end=25.0, samples_per_period=1, progress=False, classify=False)
+    with pytest.raises(jaxhump.SolverError, match="non-finite .fixed steps.*smaller dt"):
+        jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5), **kw)
+    with pytest.warns(UserWarning):
+        ds = jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5),
+                                 on_failure="nan", **kw)
+    assert np.all(ds.failed.values == 1) and np.all(np.isnan(ds.poincare.values))
