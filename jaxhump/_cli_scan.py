@@ -38,6 +38,9 @@ def register(sub) -> None:
     p.add_argument("--panels", type=float, nargs="*", default=[], metavar="KMH",
                    help="also draw the phase portrait / Poincare map / spectrum at these speeds")
     p.add_argument("--no-progress", action="store_true", help="no progress bar (as --quiet)")
+    p.add_argument("--fixed-steps", action="store_true",
+                   help="with --dt: fixed steps laid on every corner of both wheels (the fast "
+                   "path, no error control: check by halving --dt)")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     add_param_arguments(p)
     add_road_arguments(p)
@@ -93,6 +96,12 @@ def run(args) -> int:
         check_int("--chunk-size", args.chunk_size, 1)
         check_int("--lyapunov-periods", args.lyapunov_periods, 20)
         solver = solver_kwargs(args)
+        if args.fixed_steps:
+            if args.dt is None:
+                raise ValueError("--fixed-steps needs --dt (the largest step, s, e.g. 0.002)")
+            from ._solve import SolverOptions
+
+            solver["options"] = SolverOptions(loop="scan", dt=args.dt)
         vehicle, road = params_from_args(args)
         road = road_from_args(args, road, periodic=True)
         for v in panels:

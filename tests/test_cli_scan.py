@@ -29,6 +29,14 @@ def test_scan_end_to_end(tmp_path, capsys):
         assert f"{lo:7.2f} - {hi:7.2f} km/h  {label}" in printed
 
 
+def test_fixed_steps(tmp_path):
+    out = tmp_path / "run"
+    assert main(ARGS + ["--fixed-steps", "--dt", "1e-3", "--out", str(out)]) == 0
+    ds = jaxhump.load_scan(out / "scan.nc")
+    assert ds.attrs["loop"] == "scan" and ds.attrs["dt"] == 1e-3
+    assert ds.attrs["steps_per_period"] >= 32 and not ds.failed.any()
+
+
 def test_params_file_and_overrides(tmp_path, capsys):
     params = tmp_path / "car.toml"
     params.write_text("[vehicle]\nm_b = 1200.0\n[road]\nh = 0.03\n")
@@ -51,6 +59,7 @@ def test_params_file_and_overrides(tmp_path, capsys):
         (["--vehicle", "m_x=3"], "unknown key"),
         (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
         (["--road", "n_humps=inf"], "HumpRoad.n_humps = inf is outside the accepted range"),
+        (["--fixed-steps"], "--fixed-steps needs --dt"),
     ],
 )
 def test_bad_arguments(tmp_path, capsys, extra, match):
