@@ -6,7 +6,9 @@ Problems (speeds 45-70 km/h):
 - `seed`: the seed protocol shortened, 32 speeds, 20 s from eq. 14, Poincare points for
   t >= 10 s, Dopri8 at rtol 1e-6, atol 1e-8;
 - `short`: 16 speeds, 6 s from the static equilibrium, points for t >= 3 s, the default
-  Dopri8 at rtol 1e-8, atol 1e-10.
+  Dopri8 at rtol 1e-8, atol 1e-10;
+- `seed-fixed`, `short-fixed`: the same with the fixed-step path on the corners
+  (`SolverOptions(loop="scan")`, dt 2 ms and 1 ms).
 
 For each problem, in this order and each in a new Python process:
 
@@ -40,7 +42,7 @@ cold one writes it, the second compiles the call's wrapper into the cache, the t
 timed). It bounds what skipping the trace would give; it is not package code (no key, one
 problem per file).
 
-Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only seed|short`,
+Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only NAME ...`,
 `--options`, `--export`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
 """
 
@@ -66,11 +68,15 @@ PROBLEMS = {
     "seed": dict(n_speed=32, t_end=20.0, t_transient=10.0, x0="seed", rtol=1e-6, atol=1e-8),
     "short": dict(n_speed=16, t_end=6.0, t_transient=3.0, x0="equilibrium", rtol=1e-8,
                   atol=1e-10),
+    "seed-fixed": dict(n_speed=32, t_end=20.0, t_transient=10.0, x0="seed", dt=2e-3),
+    "short-fixed": dict(n_speed=16, t_end=6.0, t_transient=3.0, x0="equilibrium", dt=1e-3),
 }
 QUICK = {
     "seed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", rtol=1e-6, atol=1e-8),
     "short": dict(n_speed=4, t_end=1.0, t_transient=0.5, x0="equilibrium", rtol=1e-8,
                   atol=1e-10),
+    "seed-fixed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", dt=2e-3),
+    "short-fixed": dict(n_speed=4, t_end=1.0, t_transient=0.5, x0="equilibrium", dt=1e-3),
 }
 
 
@@ -263,7 +269,9 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
 
         scan_module._scan_chunk = record
     speeds = np.linspace(45.0, 70.0, problem["n_speed"])
-    kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol")}
+    kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol") if k in problem}
+    if "dt" in problem:  # the fixed-step path, on the corners
+        kw["options"] = jaxhump.SolverOptions(loop="scan", dt=problem["dt"])
     out = []
     for _ in range(calls):
         events.clear()
@@ -276,7 +284,8 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
         r"custom_call\s*@\w*callback", real_chunk.lower(*chunk_args[0]).as_text()))
     if save and variant not in ("export", "exported"):
         np.savez(save, poincare=ds.poincare.values, num_steps=ds.num_steps.values)
-    scan_log = [m for m in messages if "_scan_chunk" in m or "exported" in m]
+    # The adaptive path's program is `_scan_chunk`, the fixed-step one's `_chunk`.
+    scan_log = [m for m in messages if "_chunk" in m or "exported" in m]
     return {
         "calls": out, "imports": imports, "host_callbacks": callbacks,
         "cache_hit": any("cache hit" in m for m in scan_log),
@@ -402,7 +411,7 @@ def export_prototype(problem: dict) -> dict:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
-    parser.add_argument("--only", choices=sorted(PROBLEMS))
+    parser.add_argument("--only", nargs="+", choices=sorted(PROBLEMS))
     parser.add_argument("--options", action="store_true")
     parser.add_argument("--export", action="store_true",
                         help="also time a trace cache prototype (jax.export) on `short`")
@@ -416,7 +425,7 @@ def main() -> None:
         print(json.dumps(child(json.loads(args.child), args.calls, args.variant, args.save)))
         return
     problems = QUICK if args.quick else PROBLEMS
-    names = [args.only] if args.only else list(problems)
+    names = args.only or list(problems)
     print(f"load average at start: {os.getloadavg()}")
     report = {"load_start": os.getloadavg(), "quick": args.quick}
     if args.options:

@@ -149,6 +149,23 @@ class AbstractRoad(eqx.Module):
         """Time between two repetitions of the input, s, at `speed` (m/s); periodic roads only."""
         raise TypeError(f"{type(self).__name__} does not repeat: it has no hump period")
 
+    def steady_periods(self, wheelbase: float) -> tuple[float, float] | None:
+        """Hump periods over which the input is one and the same function of the phase.
+
+        Period `k` is `[phase_origin + k T, phase_origin + (k + 1) T]`. A fixed-step scan
+        evaluates the input once for such periods instead of once per period. Called on
+        the host with a concrete road.
+
+        Args:
+            wheelbase: `l_f + l_r`, m.
+
+        Returns:
+            `(k_lo, k_hi)`, both included (`k_hi` may be inf), or None (the default) when
+            the input is not known to repeat exactly.
+        """
+        del wheelbase
+        return None
+
     @property
     def phase_origin(self):
         """Time at which the periodic input's phase is zero, s (the Poincare times are
@@ -359,6 +376,16 @@ class HumpRoad(AbstractRoad):
     def is_periodic(self) -> bool:
         """True: the input repeats every hump period (inside the zone)."""
         return True
+
+    def steady_periods(self, wheelbase: float) -> tuple[float, float] | None:
+        """Periods with both wheels inside the zone, a period clear of its edges and their
+        rounding; None when `sigma` is not a whole number (the roughness sine does not
+        repeat with the humps) or no period is that far inside."""
+        if not float(self.sigma).is_integer():
+            return None
+        margin = math.ceil((abs(float(wheelbase)) + self.corner_width) / float(self.width)) + 1
+        k_hi = math.inf if self.n_humps is None else float(self.n_humps) - margin - 1.0
+        return (float(margin), k_hi) if k_hi >= margin else None
 
     @property
     def phase_origin(self):

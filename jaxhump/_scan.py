@@ -387,13 +387,16 @@ def scan_speeds(
                                        int(samples_per_period))
         k_start = start_periods(road, period, m_first)
         n_periods = int(np.max(m_first + counts - 1 - k_start))
+        steady = road.steady_periods(wheelbase)
         fixed = FixedProtocol(n_periods=_bucket(n_periods), n_record=_bucket(n_record),
-                              options=options)
+                              options=options, steady=steady is not None)
         extra_attrs["steps_per_period"] = int(phases.size - 1)
         phases, is_sample = jnp.asarray(phases), jnp.asarray(is_sample)
+        steady = jnp.asarray(steady if steady is not None else (0.0, -1.0))
 
         def chunk(*a):
-            points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, fixed)
+            points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, steady,
+                                             fixed)
             return (np.asarray(points)[:, :n_record + 1], *rest)
 
         columns = [v_ms, x0s, m_first, counts.astype(float), k_start]

@@ -11,13 +11,16 @@ at most `dt` seconds at the scan's slowest speed (faster speeds take proportiona
 steps). Every step then lies inside one smooth piece of the road.
 
 The steps run as a `lax.scan` of an explicit Runge-Kutta tableau (RK4 by default) over the
-steps of a period, inside a `lax.scan` over the periods, vmapped over the speeds of a chunk:
-no step-size controller, no rejected steps, no clipping and no save-time interpolation.
-The road input of every stage of a period is evaluated in one vectorised call before its
-steps; a stage on a node takes the input of the step's own piece (it is evaluated a
-`1e-9` fraction of the step inside it), so the input's jump at a corner is never read from
-the wrong side. The one kink no grid can know is the suspension dampers' switch
-(`c_u != c_d`, at zero relative velocity): it limits the order where it falls inside a step.
+steps of a period, inside a `lax.scan` over the periods, for all the speeds of a chunk at
+once: no step-size controller, no rejected steps, no clipping and no save-time
+interpolation. The road input of every stage of a period is evaluated in one vectorised call
+before its steps, and in the road's steady periods (`AbstractRoad.steady_periods`: both
+wheels inside an endless zone, the roughness sine repeating with the humps) the input of one
+period, evaluated once, serves them all. A stage on a node takes the input of the step's own
+piece (it is evaluated a `1e-9` fraction of the step inside it), so the input's jump at a
+corner is never read from the wrong side. The one kink no grid can know is the suspension
+dampers' switch (`c_u != c_d`, at zero relative velocity): it limits the order where it falls
+inside a step.
 
 Accuracy is set by `dt`, not by a tolerance: there is no error estimate. Check a result by
 halving `dt` (the benchmark `benchmarks/bench_accuracy.py` gives the error against `dt` on
@@ -58,6 +61,7 @@ class FixedProtocol(eqx.Module):
     n_periods: int  # bucket of the periods per speed (a power of two)
     n_record: int  # bucket of the recorded periods per speed (Poincare points - 1)
     options: SolverOptions
+    steady: bool = False  # the road has steady periods (`AbstractRoad.steady_periods`)
 
 
 def phase_grid(road: AbstractRoad, wheelbase: float, period_max: float, dt: float,
@@ -111,84 +115,109 @@ def start_periods(road: AbstractRoad, period: np.ndarray, m_first: np.ndarray) -
     return np.minimum(np.floor(-origin / period + 1e-9), m_first)
 
 
-def _one_speed(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, k_start, m_first, count,
-               j_chunk, phases, is_sample, proto: FixedProtocol):
-    """Integrate one speed; returns Poincare points, sums of squares, status and steps."""
+def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts, k_start,
+           phases, is_sample, steady, proto: FixedProtocol):
+    """Integrate the speeds of a chunk together (per-speed arrays of shape (n,)).
+
+    `steady` is `(k_lo, k_hi)` of `road.steady_periods` (used where `proto.steady`): in
+    those periods the road input of the period `k_lo`, evaluated once, serves every period.
+
+    The states are carried as `(8, n)`, one row per state variable: XLA then reads each
+    variable of all the speeds as one contiguous row, which makes an evaluation of the
+    vector field 1.4x cheaper than with `(n, 8)`, the layout a `vmap` of one speed gives.
+
+    Returns:
+        Poincare points `(n, n_record + 1, 8)`, sums of squares of the body acceleration
+        `(n,)` and of the states `(n, 8)`, `ok (n,)` and steps taken `(n,)`.
+    """
     options = proto.options
+    eps = options.smoothing
     coefficients = erk_coefficients(options.solver)
     offsets, stage_of = np.unique(coefficients[0], return_inverse=True)
     inside = np.clip(offsets, _INSIDE, 1.0 - _INSIDE)
     n_steps = phases.shape[0] - 1
-    period = road.hump_period(speed_ms)
+    n_lanes = speeds_ms.shape[0]
+    period = road.hump_period(speeds_ms)
     origin = road.phase_origin
     wheelbase = vehicle.wheelbase
-    n_periods = m_first + count - 1.0 - k_start
-    last_recorded = m_first + count - 2.0
-
+    n_periods = m_first + counts - 1.0 - k_start
+    j_chunk = jnp.max(n_periods)
+    last_recorded = m_first + counts - 2.0
     deflections = vehicle.static_deflections()  # once, not at every evaluation
 
-    def args_of(u):
-        return ModelArgs(vehicle=vehicle, road=u, speed=speed_ms, smoothing=options.smoothing,
-                         deflections=deflections)
+    def field_of(road_):
+        def one(t, y, v):
+            return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
+                                                smoothing=eps, deflections=deflections))
+        return one
+
+    def stage_field(t, y, u):
+        def one(t, y, v, u):
+            return field_of(u)(t, y, v)
+        return jax.vmap(one, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
+
+    end_field = jax.vmap(field_of(road), in_axes=(0, 1, 0), out_axes=1)
+    inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
+                      out_axes=2)
+
+    def road_input(t_i, h):
+        grid = inputs(t_i[:, None, :] + inside[None, :, None] * h[:, None, :], speeds_ms)
+        return _Inputs(*(x[:, stage_of, :] for x in grid))  # fields (steps, stages, speeds)
+
+    if proto.steady:
+        t_steady = origin + (steady[0] + phases[:, None]) * period[None, :]
+        u_steady = road_input(t_steady[:-1], jnp.diff(t_steady, axis=0))
 
     def run(carry, j):
         y, ok, steps, sumsq, sumsq_y, points = carry
         k = k_start + j
-        t_nodes = jnp.maximum(origin + (k + phases) * period, 0.0)
+        active = j < n_periods
+        t_nodes = jnp.maximum(origin + (k[None, :] + phases[:, None]) * period[None, :], 0.0)
         t_nodes = t_nodes.at[0].set(jnp.where(j == 0, 0.0, t_nodes[0]))
-        t_i, h = t_nodes[:-1], jnp.diff(t_nodes)
-        grid = road.wheel_inputs(t_i[:, None] + inside[None, :] * h[:, None], speed_ms,
-                                 wheelbase)
-        u = _Inputs(*(x[:, stage_of] for x in grid))  # fields (steps, stages)
+        t_i, h = t_nodes[:-1], jnp.diff(t_nodes, axis=0)  # (steps, speeds)
+        if proto.steady:
+            in_steady = (j > 0) & jnp.all(((k >= steady[0]) & (k <= steady[1])) | ~active)
+            u = jax.lax.cond(in_steady, lambda: u_steady, lambda: road_input(t_i, h))
+        else:
+            u = road_input(t_i, h)
 
         def step(y, xs):
             t, dt, u_i = xs
-            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, args_of)
+            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
             return y_next, (y, k1[1])
 
         y_new, (y_nodes, acc) = jax.lax.scan(step, y, (t_i, h, u))
-        active = j < n_periods
-        good = jnp.all(jnp.isfinite(y_new))
-        recorded = active & (k >= m_first) & (k <= last_recorded)
-        w = jnp.where(recorded & good, is_sample, 0.0)
+        good = jnp.all(jnp.isfinite(y_new), axis=0)
+        recorded = active & good & (k >= m_first) & (k <= last_recorded)
+        w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)
         # The last sample is the period's end (the body's acceleration does not depend on
         # the road input, so which side of a corner it is read on does not matter).
-        acc_end = vector_field(t_nodes[-1], y_new, ModelArgs(
-            vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing))[1]
-        w_end = jnp.where(recorded & good, 1.0, 0.0)
-        sumsq = sumsq + jnp.sum(w * acc**2) + w_end * acc_end**2
-        sumsq_y = sumsq_y + jnp.sum(w[:, None] * y_nodes**2, axis=0) + w_end * y_new**2
+        acc_end = end_field(t_nodes[-1], y_new, speeds_ms)[1]
+        w_end = jnp.where(recorded, 1.0, 0.0)
+        sumsq = sumsq + jnp.sum(w * acc**2, axis=0) + w_end * acc_end**2
+        sumsq_y = sumsq_y + jnp.sum(w[:, None, :] * y_nodes**2, axis=0) + w_end * y_new**2
         ok = ok & (good | ~active)
         # After a failure, carry on from the last good state and remember the failure.
-        y = jnp.where(active & good, y_new, y)
+        y = jnp.where((active & good)[None, :], y_new, y)
         index = k + 1.0 - m_first
-        write = active & (index >= 0)
-        row = jnp.where(write, index, points.shape[0]).astype(jnp.int32)
-        points = points.at[row].set(y, mode="drop")
+        row = jnp.where(active & (index >= 0), index, points.shape[1]).astype(jnp.int32)
+        points = points.at[jnp.arange(n_lanes), row].set(y.T, mode="drop")
         steps = steps + jnp.where(active, n_steps, 0)
         return y, ok, steps, sumsq, sumsq_y, points
 
     def period_step(carry, j):
-        # The predicate is common to the chunk, so under `vmap` this stays a conditional.
+        # Periods past the chunk's longest speed are skipped.
         return jax.lax.cond(j < j_chunk, lambda c: run(c, j), lambda c: c, carry), None
 
-    y0 = jnp.asarray(y0, dtype=float)
-    points = jnp.zeros((proto.n_record + 1, y0.shape[0]))
-    points = points.at[0].set(jnp.where(m_first == k_start, y0, 0.0))
-    init = (y0, jnp.asarray(True), jnp.asarray(0, dtype=jnp.int64), jnp.asarray(0.0),
-            jnp.zeros_like(y0), points)
+    y0s = jnp.asarray(y0s, dtype=float)
+    points = jnp.zeros((n_lanes, proto.n_record + 1, y0s.shape[1]))
+    points = points.at[:, 0].set(jnp.where((m_first == k_start)[:, None], y0s, 0.0))
+    init = (y0s.T, jnp.ones(n_lanes, dtype=bool), jnp.zeros(n_lanes, dtype=jnp.int64),
+            jnp.zeros(n_lanes), jnp.zeros_like(y0s.T), points)
     (y, ok, steps, sumsq, sumsq_y, points), _ = jax.lax.scan(
         period_step, init, jnp.arange(proto.n_periods, dtype=float)
     )
-    return points, sumsq, sumsq_y, ok, steps
+    return points, sumsq, sumsq_y.T, ok, steps
 
 
-@eqx.filter_jit
-def scan_chunk_fixed(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases,
-                     is_sample, proto: FixedProtocol):
-    """One chunk of a fixed-step scan (see the module docstring); arrays over the chunk."""
-    j_chunk = jnp.max(m_first + counts - 1.0 - k_start)
-    return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, 0, None, None, None, None))(
-        vehicle, road, speeds_ms, y0s, k_start, m_first, counts, j_chunk, phases, is_sample,
-        proto,
-    )
+scan_chunk_fixed = eqx.filter_jit(_chunk)

@@ -356,16 +356,17 @@ def erk_coefficients(solver: diffrax.AbstractERK):
     return c, a, b
 
 
-def erk_step(coefficients, y, t, h, stage_inputs, args_of):
-    """One explicit Runge-Kutta step of the vector field, from `t` (s) over `h` (s).
+def erk_step(coefficients, y, t, h, stage_inputs, field):
+    """One explicit Runge-Kutta step, from `t` (s) over `h` (s).
 
     Args:
         coefficients: `(c, a, b)` from `erk_coefficients`.
-        y: state, shape (8,).
+        y: state, shape (8,) (or any shape `field` takes, with `t`, `h` broadcasting).
         t, h: start and length of the step, s.
         stage_inputs: the road input of each stage (`_Inputs` whose fields have a leading
             axis of one entry per stage).
-        args_of: maps one stage's `_Inputs` to the vector field's `ModelArgs`.
+        field: `field(t, y, u)`, the vector field at time `t` and state `y` with one
+            stage's road input `u` (an `_Inputs`).
 
     Returns:
         `(y_next, k1)`: the state after the step and the vector field at its start.
@@ -378,7 +379,7 @@ def erk_step(coefficients, y, t, h, stage_inputs, args_of):
             if coeff != 0.0:
                 yj = yj + (h * coeff) * k[l_]
         uj = jax.tree.map(lambda v, j=j: v[j], stage_inputs)
-        k.append(vector_field(t + c[j] * h, yj, args_of(uj)))
+        k.append(field(t + c[j] * h, yj, uj))
     y_next = y
     for j, coeff in enumerate(b):
         if coeff != 0.0:
@@ -456,7 +457,8 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
 
     def step(y, xs):
         t_i, h_i, u = xs
-        y_next, _ = erk_step((c, a, b), y, t_i, h_i, u, args_of)
+        y_next, _ = erk_step((c, a, b), y, t_i, h_i, u,
+                             lambda t, y, u: vector_field(t, y, args_of(u)))
         return y_next, y_next
 
     _, ys = jax.lax.scan(step, jnp.asarray(y0, dtype=float),
