@@ -122,9 +122,10 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     `steady` is `(k_lo, k_hi)` of `road.steady_periods` (used where `proto.steady`): in
     those periods the road input of the period `k_lo`, evaluated once, serves every period.
 
-    The states are carried as `(8, n)`, one row per state variable: XLA then reads each
-    variable of all the speeds as one contiguous row, which makes an evaluation of the
-    vector field 1.4x cheaper than with `(n, 8)`, the layout a `vmap` of one speed gives.
+    The states are carried as `(8, n)`, one row per state variable, so that XLA reads each
+    variable of all the speeds as one contiguous row (the vector field alone in a loop of
+    RK4 steps: 1.35x cheaper than with `(n, 8)`, the layout a `vmap` of one speed gives;
+    no difference was measured on the whole chunk).
 
     Returns:
         Poincare points `(n, n_record + 1, 8)`, sums of squares of the body acceleration
