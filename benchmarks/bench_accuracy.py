@@ -13,7 +13,8 @@ from jaxhump's code, and checked against `jaxhump.vector_field` at the start):
 - jaxhump `scan_speeds` (Dopri8, the step controller told the corners), several rtol, and
   its fixed-step path (`SolverOptions(loop="scan", dt=...)`: RK4 on a grid of steps laid on
   every corner of both wheels), several dt; compilation is done beforehand on a chunk of the
-  same shape, so the time is the steady state;
+  same shape, so the time is the steady state; and the fixed-step path split over both cores
+  (two host devices, `XLA_FLAGS=--xla_force_host_platform_device_count=2`, in a subprocess);
 - CyRK's C++ DOP853 called from numba (`nbsolve2_ivp`, `cfunc` right-hand side), restarted at
   every corner of both wheels' trapezoids, several rtol (atol = rtol / 100 throughout);
 - numba fixed-step RK4, `dt = T / N`, several N;
@@ -190,6 +191,35 @@ def cache_child(mode: str, quick: bool, rtol: float) -> None:
     print("CACHE_RESULT " + json.dumps(out))
 
 
+def devices_child(name: str, quick: bool, dt: float) -> None:
+    """Run in a subprocess with two host devices: the fixed-step scan split over both CPU
+    cores (warm-up call, then the timed one); prints its times and the reference speeds'
+    Poincare points."""
+    import jax
+
+    proto = protocols(quick)[name]
+    speeds = proto["speeds"]
+    jaxhump_scan(speeds, proto, None, dt=dt)
+    t = Clock()
+    ds = jaxhump_scan(speeds, proto, None, dt=dt)
+    wall, cpu = t.read()
+    sub = ref_subset(speeds.size, proto["n_ref"])
+    pts = jaxhump_points(ds)
+    print("DEVICES_RESULT " + json.dumps({
+        "devices": len(jax.local_devices()), "time_s": wall, "cpu_s": cpu,
+        "points": [pts[i].tolist() for i in sub],
+        "steps_per_speed": float(ds.num_steps.mean())}))
+
+
+def two_devices(name: str, quick: bool, dt: float) -> dict:
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
+    cmd = [sys.executable, __file__, "--devices-child", name, "--dt-child", str(dt)]
+    proc = subprocess.run(cmd + (["--quick"] if quick else []), env=env, capture_output=True,
+                          text=True, check=True)
+    line = [x for x in proc.stdout.splitlines() if x.startswith("DEVICES_RESULT ")][-1]
+    return json.loads(line.split(" ", 1)[1])
+
+
 def measure_cache(quick: bool, rtol: float) -> dict:
     results = {}
     with tempfile.TemporaryDirectory(prefix="jaxhump-bench-cache-") as folder:
@@ -281,6 +311,12 @@ def run_protocol(name, proto, opts, timer, rows):
             {"compile_s": compile_s, "warmup_call_s": t_warm,
              "steps_per_speed": float(ds.num_steps.mean())})
 
+    for dt in opts.jax_dts_devices:
+        res = two_devices(name, opts.quick, dt)
+        add("jaxhump fixed, 2 cores", f"dt {dt:g}", (res["time_s"], res["cpu_s"]),
+            [np.asarray(p) for p in res["points"]],
+            {"devices": res["devices"], "steps_per_speed": res["steps_per_speed"]})
+
     for method, rtol in (("DOP853", 1e-8), ("RK45", 1e-6)):
         t = Clock()
         pts = _peers.scipy_scan([params[i] for i in sub], y0, t_end, t_first, rtol,
@@ -300,7 +336,8 @@ def plot(rows, path):
     if not names:  # e.g. --protocols none (the compilation figures only)
         return
     fig, axes = plt.subplots(1, len(names), figsize=(6.0 * len(names), 4.6), squeeze=False)
-    style = {"jaxhump scan_speeds": "o-", "jaxhump fixed steps": "P-", "CyRK DOP853": "s-",
+    style = {"jaxhump scan_speeds": "o-", "jaxhump fixed steps": "P-",
+             "jaxhump fixed, 2 cores": "X--", "CyRK DOP853": "s-",
              "numba RK4": "^-",
              "SciPy DOP853": "D", "SciPy RK45": "v--"}
     for ax, name in zip(axes[0], names):
@@ -310,14 +347,14 @@ def plot(rows, path):
             if not rr:
                 continue
             rr.sort(key=lambda r: r["err_x_b"])
-            ax.loglog([r["err_x_b"] for r in rr], [r["cpu_s"] for r in rr], style[method],
+            ax.loglog([r["err_x_b"] for r in rr], [r["time_s"] for r in rr], style[method],
                       label=method + (" (scaled)" if rr[0]["scaled"] else ""))
             for r in rr:
                 label = r["setting"].replace("rtol ", "").replace("dt ", "")
-                ax.annotate(label, (r["err_x_b"], r["cpu_s"]), fontsize=7, xytext=(3, 3),
+                ax.annotate(label, (r["err_x_b"], r["time_s"]), fontsize=7, xytext=(3, 3),
                             textcoords="offset points")
         ax.set_xlabel("max error of x_b at the Poincare points [m]")
-        ax.set_ylabel("CPU time for all speeds [s] (shared machine: CPU, not wall)")
+        ax.set_ylabel("wall time for all speeds [s] (CPU times in accuracy.json)")
         ax.set_title(f"protocol: {name}")
         ax.grid(True, which="both", alpha=0.3)
         ax.legend(fontsize=8)
@@ -347,6 +384,24 @@ def summary(rows):
                 lines.append(f"  {r['protocol']}: {r['method']} {r['setting']}: no {peer} "
                              f"run as "
                              f"accurate")
+    # The targets' reading: for each peer run, the cheapest jaxhump run (adaptive or fixed
+    # steps, one or two cores) at least as accurate.
+    for q in rows:
+        if q["method"] not in ("CyRK DOP853", "numba RK4"):
+            continue
+        cand = [r for r in rows if r["protocol"] == q["protocol"]
+                and r["method"].startswith("jaxhump") and r["err_x_b"] <= q["err_x_b"]]
+        if not cand:
+            lines.append(f"  {q['protocol']}: {q['method']} {q['setting']}: no jaxhump run "
+                         f"as accurate")
+            continue
+        for key in ("time_s", "cpu_s"):
+            best = min(cand, key=lambda r: r[key])
+            lines.append(f"  {q['protocol']}: {q['method']} {q['setting']} (x_b "
+                         f"{q['err_x_b']:.1e} m) against the cheapest jaxhump as accurate, "
+                         f"by {'wall' if key == 'time_s' else 'CPU'} time: {best['method']} "
+                         f"{best['setting']} (x_b {best['err_x_b']:.1e} m) = "
+                         f"{best[key] / q[key]:.2f}x")
     return lines
 
 
@@ -360,7 +415,14 @@ def main() -> None:
     ap.add_argument("--rtol-cache", type=float, default=1e-8, help=argparse.SUPPRESS)
     ap.add_argument("--jax-rtols", type=float, nargs="+", help="jaxhump adaptive rtols")
     ap.add_argument("--jax-dts", type=float, nargs="+", help="jaxhump fixed steps dt, s")
+    ap.add_argument("--jax-dts-devices", type=float, nargs="*",
+                    help="dt of the fixed-step runs split over two host devices (subprocesses)")
+    ap.add_argument("--devices-child", help=argparse.SUPPRESS)
+    ap.add_argument("--dt-child", type=float, help=argparse.SUPPRESS)
     opts = ap.parse_args()
+    if opts.devices_child:
+        devices_child(opts.devices_child, opts.quick, opts.dt_child)
+        return
     if opts.cache_child:
         cache_child(opts.cache_child, opts.quick, opts.rtol_cache)
         return
@@ -368,6 +430,8 @@ def main() -> None:
         opts.jax_rtols = [1e-6, 1e-8] if opts.quick else [1e-6, 1e-8, 1e-10]
     if opts.jax_dts is None:
         opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
+    if opts.jax_dts_devices is None:
+        opts.jax_dts_devices = [2e-3] if opts.quick else [3e-3, 2e-3, 5e-4]
     opts.cyrk_rtols = [1e-5, 1e-7, 1e-9] if opts.quick else [1e-5, 1e-6, 1e-7, 1e-8, 1e-9,
                                                                1e-10]
     opts.rk4_steps = [128, 512] if opts.quick else [256, 1024]

@@ -50,7 +50,7 @@ import numpy as np
 from ._batch import map_chunked, report_failures
 from ._metrics import SPEED_ATTRS, metric_attrs, settings_attrs
 from ._road import AbstractRoad, HumpRoad
-from ._scan_fixed import FixedProtocol, phase_grid, scan_chunk_fixed, start_periods
+from ._scan_fixed import FixedProtocol, device_mesh, phase_grid, scan_chunk_fixed, start_periods
 from ._simulate import check_model, initial_state, solver_options
 from ._solve import KinkTimes, SolverOptions, solve
 from ._validation import KMH_TO_MS, check_int, check_real, check_speeds
@@ -394,9 +394,12 @@ def scan_speeds(
         phases, is_sample = jnp.asarray(phases), jnp.asarray(is_sample)
         steady = jnp.asarray(steady if steady is not None else (0.0, -1.0))
 
+        mesh = device_mesh()
+        multiple = 1 if mesh is None else mesh.size
+
         def chunk(*a):
             points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, steady,
-                                             fixed)
+                                             fixed, mesh)
             return (np.asarray(points)[:, :n_record + 1], *rest)
 
         columns = [v_ms, x0s, m_first, counts.astype(float), k_start]
@@ -416,12 +419,13 @@ def scan_speeds(
             return (np.asarray(points)[:, :n_record + 1], *rest)  # the bucket's padding off
 
         columns = [v_ms, x0s, m_first, counts.astype(float)]
+        multiple = 1
         what = (f"the solver failed (step limit {options.max_steps} per hump period reached, "
                 f"step size collapsed or state non-finite)")
         hint = "raise max_steps, loosen rtol/atol or pass on_failure='nan'"
 
     out = map_chunked(chunk, columns, chunk_size=chunk_size, progress=progress, desc="scan",
-                      unit="speed", name="scan_speeds")
+                      unit="speed", name="scan_speeds", multiple=multiple)
     points, sumsq, sumsq_y, ok, steps = out.outputs
     n_done = out.n_done
     speeds, counts, x0s = speeds[:n_done], counts[:n_done], x0s[:n_done]

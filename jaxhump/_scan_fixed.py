@@ -41,13 +41,15 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
+from jax.sharding import PartitionSpec as P
 
 from ._road import AbstractRoad
 from ._solve import SolverOptions, _Inputs, erk_coefficients, erk_step
 from ._vector_field import ModelArgs, vector_field
 from ._vehicle import Vehicle
 
-__all__ = ["FixedProtocol", "phase_grid", "scan_chunk_fixed", "start_periods"]
+__all__ = ["FixedProtocol", "device_mesh", "phase_grid", "scan_chunk_fixed",
+           "start_periods"]
 
 #: Phases (fractions of a period) closer than this are one node.
 _MERGE = 1e-9
@@ -221,4 +223,32 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     return points, sumsq, sumsq_y.T, ok, steps
 
 
-scan_chunk_fixed = eqx.filter_jit(_chunk)
+def _chunk_call(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases, is_sample,
+                steady, proto: FixedProtocol, mesh):
+    if mesh is None:
+        return _chunk(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases,
+                      is_sample, steady, proto)
+    # Each device runs the periods of its own share of the speeds.
+    lanes, shared = P("speed"), P()
+    body = jax.shard_map(
+        lambda veh, rd, *a: _chunk(veh, rd, *a, proto),
+        mesh=mesh, in_specs=(shared, shared) + (lanes,) * 5 + (shared,) * 3,
+        out_specs=lanes, check_vma=False,
+    )
+    return body(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases, is_sample,
+                steady)
+
+
+#: One chunk of a fixed-step scan: `(vehicle, road, speeds_ms, y0s, m_first, counts,
+#: k_start, phases, is_sample, steady, proto, mesh)`; `mesh` (or None) splits the speeds
+#: over the local devices (`device_mesh`).
+scan_chunk_fixed = eqx.filter_jit(_chunk_call)
+
+
+def device_mesh():
+    """A mesh over the local devices when there are several (e.g. the CPU's cores as host
+    devices, `XLA_FLAGS=--xla_force_host_platform_device_count=N`), else None."""
+    devices = jax.local_devices()
+    if len(devices) < 2:
+        return None
+    return jax.sharding.Mesh(np.array(devices), ("speed",))

@@ -5,6 +5,12 @@ Checked against the independent SciPy reference of `test_core_reference` (DOP853
 convergence in `dt` and its failure reports.
 """
 
+import json
+import os
+import subprocess
+import sys
+import textwrap
+
 import numpy as np
 import pytest
 from test_core_reference import SEED_ROAD, TABLE1, reference_solution
@@ -107,3 +113,34 @@ def test_a_diverging_integration_is_reported():
         ds = jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5),
                                  on_failure="nan", **kw)
     assert np.all(ds.failed.values == 1) and np.all(np.isnan(ds.poincare.values))
+
+
+SHARDED = textwrap.dedent("""
+    import json
+    import numpy as np
+    import jax, jaxhump
+    import jaxhump._scan as scan_module
+
+    kw = dict(t_end=1.2, t_transient=0.4, x0="seed", progress=False, classify=False,
+              chunk_size=3, options=jaxhump.SolverOptions(loop="scan", dt=1e-3))
+    speeds = [46.0, 52.0, 58.0, 64.0, 69.0]
+    split = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
+    scan_module.device_mesh = lambda: None
+    one = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
+    print(json.dumps({
+        "devices": len(jax.local_devices()),
+        "equal": all(np.array_equal(split[v].values, one[v].values, equal_nan=True)
+                     for v in ("poincare", "rms_body_acc", "rms_state", "num_steps")),
+    }))
+""")
+
+
+def test_speeds_split_over_two_host_devices_give_the_results_of_one():
+    # The forced host devices must be set before JAX starts, hence a fresh interpreter.
+    env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2",
+               JAX_PLATFORMS="cpu")
+    proc = subprocess.run([sys.executable, "-c", SHARDED], env=env, capture_output=True,
+                          text=True, timeout=300)
+    assert proc.returncode == 0, proc.stderr[-3000:]
+    out = json.loads(proc.stdout.strip().splitlines()[-1])
+    assert out == {"devices": 2, "equal": True}
