@@ -8,7 +8,8 @@ Problems (speeds 45-70 km/h):
 - `short`: 16 speeds, 6 s from the static equilibrium, points for t >= 3 s, the default
   Dopri8 at rtol 1e-8, atol 1e-10;
 - `seed-fixed`, `short-fixed`: the same with the fixed-step path on the corners
-  (`SolverOptions(loop="scan")`, dt 2 ms and 1 ms).
+  (`SolverOptions(loop="scan")`, dt 2 ms and 1 ms); `seed126-fixed`: the seed protocol's 126
+  speeds with it.
 
 For each problem, in this order and each in a new Python process:
 
@@ -70,6 +71,7 @@ PROBLEMS = {
                   atol=1e-10),
     "seed-fixed": dict(n_speed=32, t_end=20.0, t_transient=10.0, x0="seed", dt=2e-3),
     "short-fixed": dict(n_speed=16, t_end=6.0, t_transient=3.0, x0="equilibrium", dt=1e-3),
+    "seed126-fixed": dict(n_speed=126, t_end=20.0, t_transient=10.0, x0="seed", dt=2e-3),
 }
 QUICK = {
     "seed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", rtol=1e-6, atol=1e-8),
@@ -77,6 +79,7 @@ QUICK = {
                   atol=1e-10),
     "seed-fixed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", dt=2e-3),
     "short-fixed": dict(n_speed=4, t_end=1.0, t_transient=0.5, x0="equilibrium", dt=1e-3),
+    "seed126-fixed": dict(n_speed=16, t_end=3.0, t_transient=1.5, x0="seed", dt=2e-3),
 }
 
 
@@ -300,7 +303,7 @@ def _parts(events) -> dict:
     parts = {"trace_s": 0.0, "lower_s": 0.0, "compile_or_load_s": 0.0, "cache_load_s": 0.0,
              "other_programs_s": 0.0, "other_programs": 0}
     for event, duration, name in events:
-        scan = "_scan_chunk" in name
+        scan = "_scan_chunk" in name or "_chunk_call" in name  # adaptive, fixed steps
         if event.endswith("jaxpr_trace_duration") and scan:
             parts["trace_s"] += duration
         elif event.endswith("jaxpr_to_mlir_module_duration") and scan:

@@ -10,10 +10,13 @@ Importing jaxhump switches the cache on, in the user's cache folder:
 - a cache folder chosen by the user for JAX itself (`JAX_COMPILATION_CACHE_DIR` or
   `jax.config.update("jax_compilation_cache_dir", ...)` before the import) is kept.
 
-JAX's own thresholds (programs compiled in under 1 s are not written) are lowered so that
-jaxhump's smaller programs are cached too, while the one-operation programs of eager
-evaluation (milliseconds to compile) are still not. The cache is consulted from the first
-compilation of the process on: import jaxhump before compiling anything else with JAX.
+JAX's own thresholds (programs compiled in under 1 s are not written) are lowered to zero, so
+that every program is cached, down to the one-operation programs of eager evaluation: a scan
+evaluates some 40 of those on the host before its first call (the road's corners, the
+initial state), each about 25 ms to compile on a small CPU and 2 ms to load (a warm first
+call of a fixed-step scan: 1.1 s of them before, 0.09 s after). The cache is consulted
+from the first compilation of the process on: import jaxhump before compiling anything else
+with JAX.
 The folder may be deleted at any time; it is filled again as programs are compiled.
 """
 
@@ -25,8 +28,8 @@ from pathlib import Path
 
 __all__ = ["cache_dir", "enable_compilation_cache"]
 
-# Programs compiled faster than this are not written (eager one-op programs take ~1 ms).
-MIN_COMPILE_TIME_S = 0.1
+# Programs compiled faster than this are not written: none (see the module docstring).
+MIN_COMPILE_TIME_S = 0.0
 
 
 def _truthy(value: str | None) -> bool:
