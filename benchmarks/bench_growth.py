@@ -11,8 +11,9 @@ peak resident set (`VmHWM`, reset before each call through `/proc/self/clear_ref
 resident set before the call: it includes the result arrays and should stay bounded by the
 chunk's working set plus the Poincare points (`n_speed * n_point * 8 * 8` bytes).
 
-Run: `python benchmarks/bench_growth.py` (`--quick`: up to 10^3 speeds and 4 s). Writes
-`benchmarks/out/growth.json` and `benchmarks/out/growth.png`.
+Run: `python benchmarks/bench_growth.py` (`--quick`: up to 10^3 speeds and 4 s; `--dt DT`:
+the fixed-step path on the corners, `SolverOptions(loop="scan", dt=DT)`). Writes
+`benchmarks/out/growth.json` and `benchmarks/out/growth.png` (`growth_fixed.*` with `--dt`).
 """
 
 from __future__ import annotations
@@ -63,17 +64,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
     ap.add_argument("--out", default=str(HERE / "out"))
+    ap.add_argument("--dt", type=float, help="the fixed-step path with this step, s")
     opts = ap.parse_args()
 
     import jaxhump
 
     veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
     chunk = 64
+    options = None if opts.dt is None else jaxhump.SolverOptions(loop="scan", dt=opts.dt)
+    name = "growth" if opts.dt is None else "growth_fixed"
+    path_name = "adaptive Dopri8" if opts.dt is None else f"fixed steps, dt {opts.dt:g} s"
 
     def scan(speeds, t_end):
         return jaxhump.scan_speeds(veh, road, speeds, t_end=t_end, x0="seed",
                                    samples_per_period=1, classify=False, progress=False,
-                                   chunk_size=chunk)
+                                   chunk_size=chunk, options=options)
 
     def spread(n):
         return np.linspace(45.0, 70.0, n) if n > 1 else np.array([70.0])
@@ -81,7 +86,8 @@ def main() -> None:
     t_short = 0.25
     ns = [1, 8, 64, 256, 1024] if opts.quick else [1, 8, 64, 256, 1024, 4096, 10000]
     t_ends = [1.0, 2.0, 4.0] if opts.quick else [1.0, 2.0, 4.0, 8.0]
-    print(f"bench_growth: load average {os.getloadavg()[0]:.1f}; chunk {chunk}", flush=True)
+    print(f"bench_growth: load average {os.getloadavg()[0]:.1f}; chunk {chunk}; {path_name}",
+          flush=True)
     rows = []
     # Calibration: a call that allocates 200 MiB must read about 200 MiB.
     _, cal, _ = measure(lambda: float(np.ones(200 * 2**17).sum()))
@@ -124,7 +130,8 @@ def main() -> None:
 
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
-    (out / "growth.json").write_text(json.dumps({"rows": rows, "quick": opts.quick}, indent=1))
+    (out / f"{name}.json").write_text(json.dumps({"rows": rows, "quick": opts.quick,
+                                                   "path": path_name}, indent=1))
     import matplotlib
 
     matplotlib.use("Agg")
@@ -147,10 +154,10 @@ def main() -> None:
     ax.set_xlabel("t_end [s] (16 speeds)")
     ax.legend()
     ax.grid(True, alpha=0.3)
-    fig.suptitle("scan_speeds: cost growth (steady state, chunk 64)")
+    fig.suptitle(f"scan_speeds: cost growth (steady state, chunk 64, {path_name})")
     fig.tight_layout()
-    fig.savefig(out / "growth.png", dpi=120)
-    print(f"wrote {out / 'growth.json'} and {out / 'growth.png'}")
+    fig.savefig(out / f"{name}.png", dpi=120)
+    print(f"wrote {out / (name + '.json')} and {out / (name + '.png')}")
 
 
 if __name__ == "__main__":
