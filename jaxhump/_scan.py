@@ -18,6 +18,10 @@ Speeds are integrated `chunk_size` at a time with one compiled function (the las
 padded), so a scan of 10^5 speeds needs memory for its Poincare points only:
 `n_speed * n_point * 8 * 8` bytes.
 
+Fixed steps. With `SolverOptions(loop="scan", dt=...)` the speeds are integrated instead in
+fixed Runge-Kutta steps laid on every corner of both wheels (`jaxhump._scan_fixed`), with the
+same protocol and outputs.
+
 Compilation. The compiled program depends on the numbers of transient segments and recorded
 periods only through their buckets (`_bucket`: the next power of two), so scans of nearby
 lengths share one program: the periods past a scan's own counts are skipped by a `lax.cond`
