@@ -146,20 +146,15 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     n_periods = m_first + counts - 1.0 - k_start
     j_chunk = jnp.max(n_periods)
     last_recorded = m_first + counts - 2.0
-    deflections = vehicle.static_deflections()  # once, not at every evaluation
 
-    def field_of(road_):
-        def one(t, y, v):
-            return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
-                                                smoothing=eps, deflections=deflections))
-        return one
+    def field(t, y, v, road_):  # one speed; states are columns of (8, n) below
+        return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
+                                            smoothing=eps))
 
     def stage_field(t, y, u):
-        def one(t, y, v, u):
-            return field_of(u)(t, y, v)
-        return jax.vmap(one, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
+        return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
 
-    end_field = jax.vmap(field_of(road), in_axes=(0, 1, 0), out_axes=1)
+    end_field = jax.vmap(lambda t, y, v: field(t, y, v, road), in_axes=(0, 1, 0), out_axes=1)
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)
 

@@ -23,7 +23,7 @@ from jaxtyping import Array, Float
 
 from ._road import AbstractRoad
 from ._suspension import damper_force, stop_force, tyre_contact_force
-from ._vehicle import StaticDeflections, Vehicle
+from ._vehicle import Vehicle
 
 __all__ = ["ModelArgs", "Forces", "forces", "vector_field", "STATE_NAMES"]
 
@@ -39,16 +39,12 @@ class ModelArgs(eqx.Module):
         speed: forward speed, m/s (SI inside; the public API takes km/h).
         smoothing: smoothing width eps of the spring sign and damper switch (static);
             0 is the exact model.
-        deflections: the vehicle's `static_deflections()`, computed once by a caller
-            that evaluates the field many times with one vehicle (a fixed-step loop); None
-            (default): computed at each evaluation.
     """
 
     vehicle: Vehicle
     road: AbstractRoad
     speed: Float[Array, ""]
     smoothing: float = eqx.field(default=0.0, static=True)
-    deflections: StaticDeflections | None = None
 
 
 class Forces(eqx.Module):
@@ -108,7 +104,7 @@ def forces(t, y: Float[Array, "8"], args: ModelArgs) -> Forces:
     """Spring and damper deformations and forces at time `t` (s) and state `y` (8,)."""
     veh, road, v, eps = args.vehicle, args.road, args.speed, args.smoothing
     x_b, xd_b, th, thd, x_f, xd_f, x_r, xd_r = (y[..., i] for i in range(8))
-    ds = veh.static_deflections() if args.deflections is None else args.deflections
+    ds = veh.static_deflections()
     x_fd, xd_fd, x_rd, xd_rd = road.wheel_inputs(t, v, veh.wheelbase)
     sin_th, cos_th = jnp.sin(th), jnp.cos(th)
     D = {
