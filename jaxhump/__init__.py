@@ -106,9 +106,11 @@ if TYPE_CHECKING:  # the public names (read by __getattr__ below: add new ones h
     from ._simulate import initial_state as initial_state
     from ._simulate import simulate as simulate
     from ._solve import KinkTimes as KinkTimes
+    from ._solve import RoadTangents as RoadTangents
     from ._solve import SolverOptions as SolverOptions
     from ._solve import default_max_steps as default_max_steps
     from ._solve import solve as solve
+    from ._solve import solve_with_tangents as solve_with_tangents
     from ._solvers import RK4 as RK4
     from ._street import SpeedProfile as SpeedProfile
     from ._street import Street as Street

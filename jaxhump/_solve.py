@@ -37,7 +37,9 @@ __all__ = [
     "default_max_steps",
     "describe_failure",
     "humps_bound",
+    "RoadTangents",
     "solve",
+    "solve_with_tangents",
 ]
 
 #: Step limit per simulated second of the default (`default_max_steps`).
@@ -411,6 +413,71 @@ class _Inputs(AbstractRoad):
         return False
 
 
+@dataclasses.dataclass(frozen=True)
+class _ScanSteps:
+    """The fixed steps of `solve`'s scan loop and the stage times of each (NumPy)."""
+
+    t_start: np.ndarray  # (n,), s
+    h: np.ndarray  # (n,), s
+    t_end: np.ndarray  # (n,), s
+    complete: bool  # False: max_steps stopped short of t1
+    coefficients: tuple  # (c, a, b) of the tableau
+    offsets: np.ndarray  # distinct stage offsets and 1, in [0, 1]
+    stage_of: np.ndarray  # stage -> offset index; the last entry: the step's end
+
+    @classmethod
+    def of(cls, t0, t1, options: SolverOptions) -> _ScanSteps:
+        try:
+            t0, t1 = float(t0), float(t1)
+        except (TypeError, jax.errors.ConcretizationTypeError) as err:
+            raise ValueError("loop = 'scan' needs concrete t0 and t1 (Python floats)") from err
+        dt = float(options.dt)
+        # diffrax's ConstantStepSize: ceil(span / dt) equal steps, the first ending at
+        # t0 + dt, the k-th at t0 + span * k / n, the last at t1.
+        n_need = max(int(np.ceil((t1 - t0) / np.nextafter(dt, np.inf))), 1)
+        n = min(n_need, options.max_steps)
+        k = np.arange(1, n + 1, dtype=float)
+        t_end = t0 + (t1 - t0) * (k / float(n_need))
+        t_end[0] = min(t0 + dt, t1)
+        if n == n_need:
+            t_end[-1] = t1
+        t_start = np.concatenate([[t0], t_end[:-1]])
+        c, a, b = erk_coefficients(options.solver)
+        # The road input is needed at each distinct stage offset of every step (RK4: 0,
+        # 1/2, 1); the offset 1 is also the saved state's time.
+        offsets, stage_of = np.unique(np.append(c, 1.0), return_inverse=True)
+        return cls(t_start, t_end - t_start, t_end, n == n_need, (c, a, b), offsets,
+                   stage_of)
+
+    def inputs(self, road: AbstractRoad, speed_ms, wheelbase):
+        """The road input at every stage, `_Inputs` with fields (n, stages), and at every
+        step's end, fields (n,)."""
+        t = self.t_start[:, None] + self.offsets[None, :] * self.h[:, None]
+        grid = _Inputs(*road.wheel_inputs(jnp.asarray(t), speed_ms, wheelbase))
+        return (jax.tree.map(lambda v: v[:, self.stage_of[:-1]], grid),
+                jax.tree.map(lambda v: v[:, self.stage_of[-1]], grid))
+
+    def march(self, field, z0, stage_inputs):
+        """The states after every step, (n, *z0.shape), of `z' = field(t, z, u)`."""
+        def step(z, xs):
+            t_i, h_i, u = xs
+            z_next, _ = erk_step(self.coefficients, z, t_i, h_i, u, field)
+            return z_next, z_next
+
+        return jax.lax.scan(step, z0, (jnp.asarray(self.t_start), jnp.asarray(self.h),
+                                       stage_inputs))[1]
+
+    def padded(self, x, max_steps: int, fill=0.0):
+        """`x` (n, ...) padded along its first axis to `max_steps` entries with `fill`."""
+        pad = max_steps - x.shape[0]
+        return jnp.concatenate([x, jnp.full((pad,) + x.shape[1:], fill, dtype=x.dtype)])
+
+    @property
+    def result(self):
+        return (diffrax.RESULTS.successful if self.complete
+                else diffrax.RESULTS.max_steps_reached)
+
+
 def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
                 options: SolverOptions) -> SimulationResult:
     """`solve` with fixed steps of an explicit Runge-Kutta tableau in one `lax.scan`.
@@ -422,56 +489,97 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     """
     if ts is not None:
         raise ValueError("loop = 'scan' saves every step: pass ts=None")
-    try:
-        t0, t1 = float(t0), float(t1)
-    except (TypeError, jax.errors.ConcretizationTypeError) as err:
-        raise ValueError("loop = 'scan' needs concrete t0 and t1 (Python floats)") from err
-    dt = float(options.dt)
-    # diffrax's ConstantStepSize: ceil(span / dt) equal steps, the first ending at t0 + dt,
-    # the k-th at t0 + span * k / n, the last at t1.
-    n_need = max(int(np.ceil((t1 - t0) / np.nextafter(dt, np.inf))), 1)
-    n = min(n_need, options.max_steps)
-    k = np.arange(1, n + 1, dtype=float)
-    t_end = t0 + (t1 - t0) * (k / float(n_need))
-    t_end[0] = min(t0 + dt, t1)
-    if n == n_need:
-        t_end[-1] = t1
-    t_start = np.concatenate([[t0], t_end[:-1]])
-    h = t_end - t_start
-    c, a, b = erk_coefficients(options.solver)
-    eps = options.smoothing
-    wheelbase = vehicle.wheelbase
+    steps = _ScanSteps.of(t0, t1, options)
+    stage_inputs, saved_inputs = steps.inputs(road, speed_ms, vehicle.wheelbase)
 
-    def inputs(t):
-        return _Inputs(*road.wheel_inputs(jnp.asarray(t), speed_ms, wheelbase))
+    def field(t, y, u):
+        return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
+                                            smoothing=options.smoothing))
 
-    def args_of(u):
-        return ModelArgs(vehicle=vehicle, road=u, speed=speed_ms, smoothing=eps)
+    ys = steps.march(field, jnp.asarray(y0, dtype=float), stage_inputs)
+    dys = jax.vmap(field)(jnp.asarray(steps.t_end), ys, saved_inputs)
+    return _result(road, speed_ms, steps.padded(jnp.asarray(steps.t_end), options.max_steps,
+                                               jnp.inf),
+                   steps.padded(ys, options.max_steps), steps.padded(dys, options.max_steps),
+                   steps.result, jnp.asarray(steps.t_end.size), steps.complete)
 
-    # The road input at each distinct stage offset of every step (RK4: 0, 1/2, 1); the
-    # offset 1 is also the saved state's time.
-    offsets, stage_of = np.unique(np.append(c, 1.0), return_inverse=True)
-    grid = inputs(t_start[:, None] + offsets[None, :] * h[:, None])  # fields (n, offsets)
-    stage_inputs = jax.tree.map(lambda v: v[:, stage_of[:-1]], grid)  # fields (n, stages)
-    saved_inputs = jax.tree.map(lambda v: v[:, stage_of[-1]], grid)  # fields (n,), at t_end
 
-    def step(y, xs):
-        t_i, h_i, u = xs
-        y_next, _ = erk_step((c, a, b), y, t_i, h_i, u,
-                             lambda t, y, u: vector_field(t, y, args_of(u)))
-        return y_next, y_next
+class RoadTangents(eqx.Module):
+    """Forward derivatives of a `solve` with respect to `k` directions of the road's
+    parameters, from `solve_with_tangents`: `d/dp` of each output times a direction.
 
-    _, ys = jax.lax.scan(step, jnp.asarray(y0, dtype=float),
-                         (jnp.asarray(t_start), jnp.asarray(h), stage_inputs))
-    dys = jax.vmap(lambda t, y, u: vector_field(t, y, args_of(u)))(
-        jnp.asarray(t_end), ys, saved_inputs)
-    pad = options.max_steps - n
-    ts_out = jnp.concatenate([jnp.asarray(t_end), jnp.full(pad, jnp.inf)])
-    ys = jnp.concatenate([ys, jnp.zeros((pad, ys.shape[-1]))])
-    dys = jnp.concatenate([dys, jnp.zeros((pad, dys.shape[-1]))])
-    result = (diffrax.RESULTS.successful if n == n_need
-              else diffrax.RESULTS.max_steps_reached)
-    return _result(road, speed_ms, ts_out, ys, dys, result, jnp.asarray(n), n == n_need)
+    Attributes:
+        ys: states, shape (k, n, 8), zero past the last step.
+        body_acc: body vertical acceleration, m/s^2 per unit of the direction, (k, n).
+        pitch_acc: body pitch acceleration, (k, n).
+    """
+
+    ys: Float[Array, "k n 8"]
+    body_acc: Float[Array, "k n"]
+    pitch_acc: Float[Array, "k n"]
+
+
+def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, t0, t1,
+                        options: SolverOptions) -> tuple[SimulationResult, RoadTangents]:
+    """`solve(vehicle, road_of(p), ...)` and its derivatives along `directions` of `p`.
+
+    Forward sensitivities of the scan loop (`options.loop == "scan"`): the same tableau
+    steps the state and, beside it, its derivative along each direction (the variational
+    equations, the vector field's JVP), which is exactly the forward-mode derivative of
+    the discrete solution (what `jax.jvp` of `solve` gives, to rounding). The state and
+    its `k` tangents are one array `(1 + k, 8)` through the loop, so each stage of the
+    value and of every tangent is one computation (JAX's own forward mode keeps the
+    tangents apart from the value, and XLA then cuts the step into many more kernels).
+    Only the road depends on `p`; the vehicle, speed and initial state are fixed.
+
+    Args:
+        vehicle: the half-vehicle.
+        road_of: `road_of(p) -> AbstractRoad`, traceable.
+        p: the road's parameters (an array).
+        directions: `k` directions of `p`, shape `(k, *p.shape)`.
+        speed_ms, y0, t0, t1, options: as in `solve` (`ts=None`, the scan loop).
+
+    Returns:
+        `(SimulationResult, RoadTangents)`.
+    """
+    if options.loop != "scan":
+        raise ValueError("solve_with_tangents needs SolverOptions(loop='scan')")
+    steps = _ScanSteps.of(t0, t1, options)
+    road = road_of(p)
+
+    def inputs(q):
+        return steps.inputs(road_of(q), speed_ms, vehicle.wheelbase)
+
+    (stage_inputs, saved_inputs), (stage_dot, saved_dot) = jax.vmap(
+        lambda e: jax.jvp(inputs, (p,), (e,)), out_axes=(None, 0))(directions)
+    k = directions.shape[0]
+    # Directions last, so that a step's and a stage's slices keep them together.
+    stage_dot = jax.tree.map(lambda v: jnp.moveaxis(v, 0, -1), stage_dot)  # (n, stages, k)
+    saved_dot = jax.tree.map(lambda v: jnp.moveaxis(v, 0, -1), saved_dot)  # (n, k)
+
+    def field(t, z, u_and_dot):
+        u, u_dot = u_and_dot
+
+        def f(y, u):
+            return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
+                                                smoothing=options.smoothing))
+
+        rows = [f(z[0], u)]
+        for i in range(k):
+            rows.append(jax.jvp(f, (z[0], u),
+                                (z[1 + i], jax.tree.map(lambda v, i=i: v[i], u_dot)))[1])
+        return jnp.stack(rows)
+
+    z0 = jnp.zeros((1 + k, 8)).at[0].set(jnp.asarray(y0, dtype=float))
+    zs = steps.march(field, z0, (stage_inputs, stage_dot))  # (n, 1 + k, 8)
+    dzs = jax.vmap(field)(jnp.asarray(steps.t_end), zs, (saved_inputs, saved_dot))
+    m = options.max_steps
+    result = _result(road, speed_ms, steps.padded(jnp.asarray(steps.t_end), m, jnp.inf),
+                     steps.padded(zs[:, 0], m), steps.padded(dzs[:, 0], m), steps.result,
+                     jnp.asarray(steps.t_end.size), steps.complete)
+    tangent_ys = jnp.moveaxis(steps.padded(zs[:, 1:], m), 1, 0)  # (k, max_steps, 8)
+    tangent_dys = jnp.moveaxis(steps.padded(dzs[:, 1:], m), 1, 0)
+    return result, RoadTangents(tangent_ys, tangent_dys[..., 1], tangent_dys[..., 3])
 
 
 def describe_failure(result, speed_kmh: float, max_steps: int) -> str:

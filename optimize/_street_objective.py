@@ -15,7 +15,10 @@ loop, so that tangents pass through the vehicle's equations only.
 Derivatives. The crossings depend on the hump's shape, not on the spacing (every sample
 crosses one hump; the spacing enters through the speed between humps), so in forward mode
 the simulation carries one tangent per shape variable only (`_crossing_metrics`, a
-`jax.custom_jvp`), and the terms that read the spacing are differentiated directly.
+`jax.custom_jvp`), and the terms that read the spacing are differentiated directly. The
+tangents come from `jaxhump.solve_with_tangents`: the state and its tangents are stepped as
+one array, which XLA compiles to half the kernels of JAX's own forward mode through the
+loop (the same derivative, to rounding).
 
 Metrics, smooth versions of the verification's exact ones:
 
@@ -132,14 +135,16 @@ class StreetObjective:
         self._grad = jax.jit(self.value_and_jacobian)
 
     # --- one crossing ----------------------------------------------------------------------
-    def _sample(self, x, vehicle, speed_ms, tau, kind, lower):
+    def _solve_args(self, vehicle, speed_ms):
+        return (vehicle, speed_ms, jnp.zeros(8), 0.0, self.t_end, None, self.options)
+
+    def _metric(self, res, ys, body_acc, pitch_acc, tau, kind, lower):
+        # The sample's metric from a solve's record (`res` for the save times; `ys`,
+        # `body_acc`, `pitch_acc` as arguments, so that tangents can be pushed through).
         p = self.problem
-        street = p.street(x, 1)
-        res = jaxhump.solve(vehicle, street, speed_ms, jnp.zeros(8), 0.0, self.t_end, None,
-                            self.options)
         inside = jnp.isfinite(res.ts)
-        rec = jaxhump.Record(res.ys, res.body_acc, res.pitch_acc, inside.astype(float),
-                             float(p.dt), float(p.x_seat))
+        rec = jaxhump.Record(ys, body_acc, pitch_acc, inside.astype(float), float(p.dt),
+                             float(p.x_seat))
         a = jnp.where(inside, rec.seat, 0.0)
         n = a.shape[-1]
         peak = (_softmax(jnp.concatenate([a, -a]), tau) - lower * tau * np.log(2 * n)) / G
@@ -147,8 +152,35 @@ class StreetObjective:
         run = jaxhump.running_rms(wk, float(p.dt), 1.0)
         mtvv = _softmax(run, tau) - lower * tau * np.log(n)
         vdv = jaxhump.vdv(wk, float(p.dt), weighting=None)
-        m = jnp.stack([peak, mtvv, vdv])[kind]
+        return jnp.stack([peak, mtvv, vdv])[kind]
+
+    def _sample(self, x, vehicle, speed_ms, tau, kind, lower):
+        vehicle_, speed_, y0, t0, t1, ts, options = self._solve_args(vehicle, speed_ms)
+        res = jaxhump.solve(vehicle_, self.problem.street(x, 1), speed_, y0, t0, t1, ts,
+                            options)
+        m = self._metric(res, res.ys, res.body_acc, res.pitch_acc, tau, kind, lower)
         return m, res.ok & jnp.isfinite(m)
+
+    def _sample_jvp(self, x, vehicle, speed_ms, tau, kind, lower):
+        # The sample's metric and its derivative along every shape variable, `(m, ok, dm
+        # (k,))`, from the forward sensitivities of the solve.
+        idx = self.shape_index
+
+        def street(shape):
+            return self.problem.street(x.at[idx].set(shape), 1)
+
+        vehicle_, speed_, y0, t0, t1, _, options = self._solve_args(vehicle, speed_ms)
+        res, dot = jaxhump.solve_with_tangents(vehicle_, street, x[idx],
+                                               jnp.eye(idx.size, dtype=float), speed_, y0,
+                                               t0, t1, options)
+
+        def metric(ys, body_acc, pitch_acc):
+            return self._metric(res, ys, body_acc, pitch_acc, tau, kind, lower)
+
+        m, dm = jax.vmap(
+            lambda *t: jax.jvp(metric, (res.ys, res.body_acc, res.pitch_acc), t),
+            out_axes=(None, 0))(dot.ys, dot.body_acc, dot.pitch_acc)
+        return m, res.ok & jnp.isfinite(m), dm
 
     def samples(self, x):
         """Metric of every sample, per vehicle group: list of `(m (k,), ok (k,))`."""
@@ -168,13 +200,11 @@ class StreetObjective:
         if idx.size == 0:
             m, ok = self._metrics_flat(x)
             return (m, ok), (jnp.zeros_like(m), jnp.zeros_like(ok))
-
-        def of_shape(shape):
-            return self._metrics_flat(x.at[idx].set(shape))
-
-        basis = jnp.eye(idx.size, dtype=float)
-        (m, ok), (dm, _) = jax.vmap(lambda e: jax.jvp(of_shape, (x[idx],), (e,)),
-                                    out_axes=(None, 0))(basis)
+        f = jax.vmap(self._sample_jvp, in_axes=(None, 0, 0, 0, 0, 0), out_axes=(0, 0, 1))
+        per = [f(x, *group) for group in self.groups]
+        m = jnp.concatenate([m for m, _, _ in per])
+        ok = jnp.concatenate([o for _, o, _ in per]).astype(float)
+        dm = jnp.concatenate([d for _, _, d in per], axis=1)  # (shape variables, samples)
         return (m, ok), (dx[idx] @ dm, jnp.zeros_like(ok))
 
     # --- the objective's terms -------------------------------------------------------------

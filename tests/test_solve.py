@@ -5,6 +5,7 @@ import warnings
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -195,3 +196,41 @@ def test_scan_loop_reports_the_step_limit_and_refuses_save_times():
     with pytest.raises(ValueError, match="loop = 'scan' saves every step"):
         jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.2,
                       jnp.linspace(0.0, 0.2, 5), opts)
+
+
+@pytest.mark.parametrize("vehicle", [
+    jaxhump.Vehicle(),
+    jaxhump.vehicles.preset("small_car", unilateral_tyres=True, travel_stops=True),
+], ids=["seed", "small_car, tyres and stops"])
+def test_solve_with_tangents_is_the_forward_derivative_of_the_scan_loop(vehicle):
+    # The forward sensitivities carried beside the state are the JVP of the discrete
+    # solution, along every direction of the road's parameters (here height and width of
+    # rounded trapezoids, and the roughness's amplitude).
+    opts = jaxhump.SolverOptions(dt=2e-3, smoothing=1e-3, loop="scan").resolved(
+        span=0.6, max_humps=0)
+
+    def road_of(p):
+        return jaxhump.HumpRoad(h=p[0], s1=p[1], s2=0.6, A=p[2], corner_width=0.05)
+
+    def ys_of(p):
+        res = jaxhump.solve(vehicle, road_of(p), 12.0, jnp.zeros(8), 0.0, 0.6, None, opts)
+        return res.ys, res.body_acc, res.pitch_acc
+
+    p = jnp.array([0.04, 0.5, 1e-3])
+    directions = jnp.array([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.3, -0.2, 2.0]])
+    res, tangents = jaxhump.solve_with_tangents(vehicle, road_of, p, directions, 12.0,
+                                                jnp.zeros(8), 0.0, 0.6, opts)
+    plain = jaxhump.solve(vehicle, road_of(p), 12.0, jnp.zeros(8), 0.0, 0.6, None, opts)
+    assert bool(res.ok) and np.array_equal(np.asarray(res.ts), np.asarray(plain.ts))
+    np.testing.assert_allclose(res.ys, plain.ys, rtol=0, atol=1e-14)
+    np.testing.assert_allclose(res.body_acc, plain.body_acc, rtol=0, atol=1e-11)
+    for i, e in enumerate(directions):
+        _, (dys, dbody, dpitch) = jax.jvp(ys_of, (p,), (e,))
+        assert float(jnp.max(jnp.abs(dys))) > 1e-3                # the direction moves it
+        np.testing.assert_allclose(tangents.ys[i], dys, rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(tangents.body_acc[i], dbody, rtol=1e-10, atol=1e-9)
+        np.testing.assert_allclose(tangents.pitch_acc[i], dpitch, rtol=1e-10, atol=1e-9)
+    with pytest.raises(ValueError, match="solve_with_tangents needs SolverOptions"):
+        jaxhump.solve_with_tangents(vehicle, road_of, p, directions, 12.0, jnp.zeros(8), 0.0,
+                                    0.6, jaxhump.SolverOptions(dt=2e-3).resolved(
+                                        span=0.6, max_humps=0))
