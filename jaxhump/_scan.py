@@ -395,8 +395,7 @@ def scan_speeds(
         fixed = FixedProtocol(n_periods=_bucket(n_periods), n_record=_bucket(n_record),
                               options=options, steady=steady is not None)
         extra_attrs["steps_per_period"] = int(phases.size - 1)
-        phases, is_sample = jnp.asarray(phases), jnp.asarray(is_sample)
-        steady = jnp.asarray(steady if steady is not None else (0.0, -1.0))
+        steady = np.asarray(steady if steady is not None else (0.0, -1.0), dtype=float)
 
         mesh = device_mesh()
         multiple = 1 if mesh is None else mesh.size

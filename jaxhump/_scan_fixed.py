@@ -90,7 +90,8 @@ def phase_grid(road: AbstractRoad, wheelbase: float, period_max: float, dt: floa
     n_span = math.ceil(abs(wheelbase) / period) + 2
     t0, t1 = origin - period, origin + n_span * period
     max_humps = road.humps_bound(1.0, wheelbase, t0, t1)
-    times = np.asarray(road.kink_times(1.0, wheelbase, t0, t1, max_humps), dtype=float)
+    times = np.asarray(_unit_speed_kinks(road, *(np.float64(v) for v in (wheelbase, t0, t1)),
+                                         max_humps), dtype=float)
     times = times[np.isfinite(times)]
     samples = np.arange(samples_per_period) / samples_per_period
     phases = np.concatenate([np.mod((times - origin) / period, 1.0), samples])
@@ -108,6 +109,14 @@ def phase_grid(road: AbstractRoad, wheelbase: float, period_max: float, dt: floa
     nodes = np.asarray(nodes)
     nodes[-1] = 1.0
     return nodes, np.asarray(sample)
+
+
+@eqx.filter_jit
+def _unit_speed_kinks(road, wheelbase, t0, t1, max_humps: int):
+    # One program (compiled once per road type and bound, then loaded from the persistent
+    # cache) instead of some thirty one-operation programs run eagerly, each looked up in
+    # the cache on a new process's first call.
+    return road.kink_times(1.0, wheelbase, t0, t1, max_humps)
 
 
 def start_periods(road: AbstractRoad, period: np.ndarray, m_first: np.ndarray) -> np.ndarray:
