@@ -160,6 +160,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
                                             smoothing=eps))
 
+    @jax.jit  # traced once for the stages of every step
     def stage_field(t, y, u):
         return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
 

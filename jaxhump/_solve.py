@@ -492,6 +492,7 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     steps = _ScanSteps.of(t0, t1, options)
     stage_inputs, saved_inputs = steps.inputs(road, speed_ms, vehicle.wheelbase)
 
+    @jax.jit  # traced once for every stage and the saved times, not each time
     def field(t, y, u):
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
                                             smoothing=options.smoothing))
@@ -570,6 +571,7 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
                                 (z[1 + i], jax.tree.map(lambda v, i=i: v[i], u_dot)))[1])
         return jnp.stack(rows)
 
+    field = jax.jit(field)  # traced once for every stage and the saved times, not each time
     z0 = jnp.zeros((1 + k, 8)).at[0].set(jnp.asarray(y0, dtype=float))
     zs = steps.march(field, z0, (stage_inputs, stage_dot))  # (n, 1 + k, 8)
     dzs = jax.vmap(field)(jnp.asarray(steps.t_end), zs, (saved_inputs, saved_dot))
