@@ -164,7 +164,6 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     def stage_field(t, y, u):
         return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
 
-    end_field = jax.vmap(lambda t, y, v: field(t, y, v, road), in_axes=(0, 1, 0), out_axes=1)
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)
 
@@ -198,9 +197,9 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         good = jnp.all(jnp.isfinite(y_new), axis=0)
         recorded = active & good & (k >= m_first) & (k <= last_recorded)
         w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)
-        # The last sample is the period's end (the body's acceleration does not depend on
-        # the road input, so which side of a corner it is read on does not matter).
-        acc_end = end_field(t_nodes[-1], y_new, speeds_ms)[1]
+        # The last sample is the period's end. The body's acceleration does not depend on
+        # the road input, so the last stage's (read just inside the last step) serves.
+        acc_end = stage_field(t_nodes[-1], y_new, jax.tree.map(lambda v: v[-1, -1], u))[1]
         w_end = jnp.where(recorded, 1.0, 0.0)
         sumsq = sumsq + jnp.sum(w * acc**2, axis=0) + w_end * acc_end**2
         sumsq_y = sumsq_y + jnp.sum(w[:, None, :] * y_nodes**2, axis=0) + w_end * y_new**2
