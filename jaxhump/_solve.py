@@ -4,11 +4,13 @@ Every integrating entry point (`simulate`, `scan_speeds`, `comfort_vs_speed`, `p
 the design objective and its verification, the sweeps) describes its numerics with one
 `SolverOptions` and integrates the half-vehicle with `solve`, which returns one
 `SimulationResult`. `solve` steps with diffrax's loop, or, for fixed steps of an explicit
-Runge-Kutta method, optionally with a plain `lax.scan` (`SolverOptions.loop`). The default
-step limit (`default_max_steps`) and the bound on the humps whose corners the step-size
-controller is told (`AbstractRoad.humps_bound`) are computed here and in the road, nowhere
-else. The Lyapunov routine integrates another system (the tangent dynamics) and takes its
-controller settings from the same `SolverOptions`.
+Runge-Kutta method, optionally with a plain `lax.scan` (`SolverOptions.loop`);
+`solve_with_tangents` steps that loop's forward sensitivities with respect to the road's
+parameters beside the state (the design objective's gradient). The default step limit
+(`default_max_steps`) and the bound on the humps whose corners the step-size controller is
+told (`AbstractRoad.humps_bound`) are computed here and in the road, nowhere else. The
+Lyapunov routine integrates another system (the tangent dynamics) and takes its controller
+settings from the same `SolverOptions`.
 """
 
 from __future__ import annotations
