@@ -135,9 +135,6 @@ class StreetObjective:
         self._grad = jax.jit(self.value_and_jacobian)
 
     # --- one crossing ----------------------------------------------------------------------
-    def _solve_args(self, vehicle, speed_ms):
-        return (vehicle, speed_ms, jnp.zeros(8), 0.0, self.t_end, None, self.options)
-
     def _metric(self, res, ys, body_acc, pitch_acc, tau, kind, lower):
         # The sample's metric from a solve's record (`res` for the save times; `ys`,
         # `body_acc`, `pitch_acc` as arguments, so that tangents can be pushed through).
@@ -155,9 +152,8 @@ class StreetObjective:
         return jnp.stack([peak, mtvv, vdv])[kind]
 
     def _sample(self, x, vehicle, speed_ms, tau, kind, lower):
-        vehicle_, speed_, y0, t0, t1, ts, options = self._solve_args(vehicle, speed_ms)
-        res = jaxhump.solve(vehicle_, self.problem.street(x, 1), speed_, y0, t0, t1, ts,
-                            options)
+        res = jaxhump.solve(vehicle, self.problem.street(x, 1), speed_ms, jnp.zeros(8), 0.0,
+                            self.t_end, None, self.options)
         m = self._metric(res, res.ys, res.body_acc, res.pitch_acc, tau, kind, lower)
         return m, res.ok & jnp.isfinite(m)
 
@@ -169,10 +165,9 @@ class StreetObjective:
         def street(shape):
             return self.problem.street(x.at[idx].set(shape), 1)
 
-        vehicle_, speed_, y0, t0, t1, _, options = self._solve_args(vehicle, speed_ms)
-        res, dot = jaxhump.solve_with_tangents(vehicle_, street, x[idx],
-                                               jnp.eye(idx.size, dtype=float), speed_, y0,
-                                               t0, t1, options)
+        res, dot = jaxhump.solve_with_tangents(vehicle, street, x[idx],
+                                               jnp.eye(idx.size, dtype=float), speed_ms,
+                                               jnp.zeros(8), 0.0, self.t_end, self.options)
 
         def metric(ys, body_acc, pitch_acc):
             return self._metric(res, ys, body_acc, pitch_acc, tau, kind, lower)
