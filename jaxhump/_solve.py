@@ -547,6 +547,11 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     """
     if options.loop != "scan":
         raise ValueError("solve_with_tangents needs SolverOptions(loop='scan')")
+    p_shape, d_shape = jnp.shape(p), jnp.shape(directions)
+    if len(d_shape) != len(p_shape) + 1 or tuple(d_shape[1:]) != tuple(p_shape):
+        accepted = "(k" + "".join(f", {n}" for n in p_shape) + ("," if not p_shape else "") + ")"
+        raise ValueError(f"directions has shape {tuple(d_shape)}; the accepted shape is "
+                         f"{accepted}: k directions of p, whose shape is {tuple(p_shape)}")
     steps = _ScanSteps.of(t0, t1, options)
     road = road_of(p)
 

@@ -230,6 +230,10 @@ def test_solve_with_tangents_is_the_forward_derivative_of_the_scan_loop(vehicle)
         np.testing.assert_allclose(tangents.ys[i], dys, rtol=1e-10, atol=1e-12)
         np.testing.assert_allclose(tangents.body_acc[i], dbody, rtol=1e-10, atol=1e-9)
         np.testing.assert_allclose(tangents.pitch_acc[i], dpitch, rtol=1e-10, atol=1e-9)
+    with pytest.raises(ValueError, match=r"directions has shape \(3,\); the accepted shape "
+                                         r"is \(k, 3\): k directions of p"):
+        jaxhump.solve_with_tangents(vehicle, road_of, p, directions[0], 12.0, jnp.zeros(8),
+                                    0.0, 0.6, opts)
     with pytest.raises(ValueError, match="solve_with_tangents needs SolverOptions"):
         jaxhump.solve_with_tangents(vehicle, road_of, p, directions, 12.0, jnp.zeros(8), 0.0,
                                     0.6, jaxhump.SolverOptions(dt=2e-3).resolved(
