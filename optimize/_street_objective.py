@@ -287,9 +287,17 @@ class StreetObjective:
         return self._report(f, c, t, ok, m)
 
     def gradient(self, x) -> dict:
-        """Like `evaluate`, with `grad` (df/dx, (n_vars,)) and `jac` (dc/dx, (n_cons, n_vars))."""
+        """Like `evaluate`, with `grad` (df/dx, (n_vars,)) and `jac` (dc/dx, (n_cons, n_vars)).
+
+        Raises:
+            jaxhump.SolverError: the solve failed, or the value or a derivative is not finite.
+        """
         f, c, df, dc, t, ok, m = self._grad(self._x(x))
         out = self._report(f, c, t, ok, m)
+        if not (np.all(np.isfinite(np.asarray(df))) and np.all(np.isfinite(np.asarray(dc)))):
+            raise jaxhump.SolverError(
+                "the objective's gradient became non-finite for this design although its "
+                f"value is finite; try a smaller dt (now {self.problem.dt:g} s)")
         out["grad"] = np.asarray(df)
         out["jac"] = np.asarray(dc)
         return out

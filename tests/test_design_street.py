@@ -6,6 +6,7 @@ short humps by their bounds), fixed RK4 steps of 2 ms in the objective.
 
 import json
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 
@@ -142,6 +143,20 @@ def test_infeasible_requirements_are_reported_not_met(tmp_path):
         assert key in s
     for name in ("metric_vs_speed.png", "profile.png", "search_history.png", "report.html"):
         assert (tmp_path / "out" / name).stat().st_size > 0
+
+
+def test_a_non_finite_gradient_is_reported_not_returned(sinus):
+    p, _ = sinus
+    obj = optimize.StreetObjective(p)
+    real = obj._grad
+
+    def poisoned(x):  # a finite value whose Jacobian is not
+        f, c, df, dc, t, ok, m = real(x)
+        return f, c, df.at[0].set(jnp.nan), dc, t, ok, m
+
+    obj._grad = poisoned
+    with pytest.raises(jaxhump.SolverError, match="gradient became non-finite"):
+        obj.gradient(p.vector(p.initial))
 
 
 def test_bounds_hold_under_huge_steps(sinus):
