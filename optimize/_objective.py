@@ -199,9 +199,17 @@ class Objective:
         return _report(self, J, aux)
 
     def gradient(self, x) -> dict:
-        """Like `evaluate`, with `grad` (dJ/dx, shape (n_vars,)) and reliability figures."""
+        """Like `evaluate`, with `grad` (dJ/dx, shape (n_vars,)) and reliability figures.
+
+        Raises:
+            jaxhump.SolverError: the solve failed, or the value or its gradient is not finite.
+        """
         J, dJ_dx, aux = self._value_and_grad_x_jit(self._check(x))
         out = _report(self, J, aux)
+        if not np.all(np.isfinite(np.asarray(dJ_dx))):
+            raise jaxhump.SolverError(
+                "the objective's gradient became non-finite for this design although its "
+                f"value is finite; try a smaller dt (now {self.problem.dt:g} s)")
         out["grad"] = np.asarray(dJ_dx)
         out["grad_per_speed"] = np.asarray(aux["grad_per_speed"])
         out["grad_spread"] = np.asarray(aux["grad_spread"])

@@ -41,6 +41,20 @@ def test_gradient_matches_central_differences(small):
     assert g["grad_spread"].shape == (3, 2)
 
 
+def test_a_non_finite_gradient_is_reported_not_returned(small):
+    problem, _ = small
+    obj = optimize.Objective(problem)
+    real = obj._value_and_grad_x_jit
+
+    def poisoned(x):  # a finite value whose gradient is not
+        J, dJ_dx, aux = real(x)
+        return J, dJ_dx * np.nan, aux
+
+    obj._value_and_grad_x_jit = poisoned
+    with pytest.raises(jaxhump.SolverError, match="gradient became non-finite"):
+        obj.gradient(np.array([2.6, 0.3]))
+
+
 def test_reverse_mode_gradient_equals_forward_mode(small):
     # At this design, nested vmaps (vehicle, speed, phase) around the checkpointed adjoint
     # gave one sample's gradient about 4 % off; the objective now uses one flat vmap.
