@@ -423,6 +423,7 @@ class _ScanSteps:
     h: np.ndarray  # (n,), s
     t_end: np.ndarray  # (n,), s
     complete: bool  # False: max_steps stopped short of t1
+    max_steps: int  # length of the saved arrays (the unused tail padded)
     coefficients: tuple  # (c, a, b) of the tableau
     offsets: np.ndarray  # distinct stage offsets and 1, in [0, 1]
     stage_of: np.ndarray  # stage -> offset index; the last entry: the step's end
@@ -448,8 +449,8 @@ class _ScanSteps:
         # The road input is needed at each distinct stage offset of every step (RK4: 0,
         # 1/2, 1); the offset 1 is also the saved state's time.
         offsets, stage_of = np.unique(np.append(c, 1.0), return_inverse=True)
-        return cls(t_start, t_end - t_start, t_end, n == n_need, (c, a, b), offsets,
-                   stage_of)
+        return cls(t_start, t_end - t_start, t_end, n == n_need, int(options.max_steps),
+                   (c, a, b), offsets, stage_of)
 
     def inputs(self, road: AbstractRoad, speed_ms, wheelbase):
         """The road input at every stage, `_Inputs` with fields (n, stages), and at every
@@ -469,15 +470,28 @@ class _ScanSteps:
         return jax.lax.scan(step, z0, (jnp.asarray(self.t_start), jnp.asarray(self.h),
                                        stage_inputs))[1]
 
-    def padded(self, x, max_steps: int, fill=0.0):
+    def padded(self, x, fill=0.0):
         """`x` (n, ...) padded along its first axis to `max_steps` entries with `fill`."""
-        pad = max_steps - x.shape[0]
+        pad = self.max_steps - x.shape[0]
         return jnp.concatenate([x, jnp.full((pad,) + x.shape[1:], fill, dtype=x.dtype)])
 
-    @property
-    def result(self):
-        return (diffrax.RESULTS.successful if self.complete
-                else diffrax.RESULTS.max_steps_reached)
+    def simulation_result(self, road, speed_ms, ys, dys) -> SimulationResult:
+        """The `SimulationResult` of states `ys` and vector field `dys` after every step,
+        (n, 8) each, padded to `max_steps`."""
+        result = (diffrax.RESULTS.successful if self.complete
+                  else diffrax.RESULTS.max_steps_reached)
+        return _result(road, speed_ms, self.padded(jnp.asarray(self.t_end), jnp.inf),
+                       self.padded(ys), self.padded(dys), result,
+                       jnp.asarray(self.t_end.size), self.complete)
+
+
+def _field_of(vehicle: Vehicle, speed_ms, smoothing: float):
+    """The vector field `field(t, y, u)` with one stage's evaluated road input `u`."""
+    def field(t, y, u):
+        return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
+                                            smoothing=smoothing))
+
+    return field
 
 
 def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
@@ -494,17 +508,11 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     steps = _ScanSteps.of(t0, t1, options)
     stage_inputs, saved_inputs = steps.inputs(road, speed_ms, vehicle.wheelbase)
 
-    @jax.jit  # traced once for every stage and the saved times, not each time
-    def field(t, y, u):
-        return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
-                                            smoothing=options.smoothing))
-
+    # Jitted: traced once for every stage and the saved times, not each time.
+    field = jax.jit(_field_of(vehicle, speed_ms, options.smoothing))
     ys = steps.march(field, jnp.asarray(y0, dtype=float), stage_inputs)
     dys = jax.vmap(field)(jnp.asarray(steps.t_end), ys, saved_inputs)
-    return _result(road, speed_ms, steps.padded(jnp.asarray(steps.t_end), options.max_steps,
-                                               jnp.inf),
-                   steps.padded(ys, options.max_steps), steps.padded(dys, options.max_steps),
-                   steps.result, jnp.asarray(steps.t_end.size), steps.complete)
+    return steps.simulation_result(road, speed_ms, ys, dys)
 
 
 class RoadTangents(eqx.Module):
@@ -565,12 +573,13 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     stage_dot = jax.tree.map(lambda v: jnp.moveaxis(v, 0, -1), stage_dot)  # (n, stages, k)
     saved_dot = jax.tree.map(lambda v: jnp.moveaxis(v, 0, -1), saved_dot)  # (n, k)
 
+    plain = _field_of(vehicle, speed_ms, options.smoothing)
+
     def field(t, z, u_and_dot):
         u, u_dot = u_and_dot
 
         def f(y, u):
-            return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
-                                                smoothing=options.smoothing))
+            return plain(t, y, u)
 
         rows = [f(z[0], u)]
         for i in range(k):
@@ -582,12 +591,9 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     z0 = jnp.zeros((1 + k, 8)).at[0].set(jnp.asarray(y0, dtype=float))
     zs = steps.march(field, z0, (stage_inputs, stage_dot))  # (n, 1 + k, 8)
     dzs = jax.vmap(field)(jnp.asarray(steps.t_end), zs, (saved_inputs, saved_dot))
-    m = options.max_steps
-    result = _result(road, speed_ms, steps.padded(jnp.asarray(steps.t_end), m, jnp.inf),
-                     steps.padded(zs[:, 0], m), steps.padded(dzs[:, 0], m), steps.result,
-                     jnp.asarray(steps.t_end.size), steps.complete)
-    tangent_ys = jnp.moveaxis(steps.padded(zs[:, 1:], m), 1, 0)  # (k, max_steps, 8)
-    tangent_dys = jnp.moveaxis(steps.padded(dzs[:, 1:], m), 1, 0)
+    result = steps.simulation_result(road, speed_ms, zs[:, 0], dzs[:, 0])
+    tangent_ys = jnp.moveaxis(steps.padded(zs[:, 1:]), 1, 0)  # (k, max_steps, 8)
+    tangent_dys = jnp.moveaxis(steps.padded(dzs[:, 1:]), 1, 0)
     return result, RoadTangents(tangent_ys, tangent_dys[..., 1], tangent_dys[..., 3])
 
 
