@@ -211,13 +211,18 @@ def devices_child(name: str, quick: bool, dt: float) -> None:
         "steps_per_speed": float(ds.num_steps.mean())}))
 
 
+def run_child(args: list[str], env: dict, tag: str, quick: bool) -> dict:
+    """Run this script in a new process with `args`; the JSON its last `tag` line prints."""
+    cmd = [sys.executable, str(Path(__file__).resolve()), *args] + (["--quick"] if quick else [])
+    proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
+    line = [ln for ln in proc.stdout.splitlines() if ln.startswith(tag + " ")][-1]
+    return json.loads(line.removeprefix(tag + " "))
+
+
 def two_devices(name: str, quick: bool, dt: float) -> dict:
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    cmd = [sys.executable, __file__, "--devices-child", name, "--dt-child", str(dt)]
-    proc = subprocess.run(cmd + (["--quick"] if quick else []), env=env, capture_output=True,
-                          text=True, check=True)
-    line = [x for x in proc.stdout.splitlines() if x.startswith("DEVICES_RESULT ")][-1]
-    return json.loads(line.split(" ", 1)[1])
+    return run_child(["--devices-child", name, "--dt-child", str(dt)], env, "DEVICES_RESULT",
+                     quick)
 
 
 def measure_cache(quick: bool, rtol: float) -> dict:
@@ -226,14 +231,10 @@ def measure_cache(quick: bool, rtol: float) -> dict:
         env = dict(os.environ, JAXHUMP_CACHE_DIR=folder)
         env.pop("JAXHUMP_NO_CACHE", None)
         for mode in ("cold", "warm"):
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--cache-child", mode,
-                   "--rtol-cache", repr(rtol)] + (["--quick"] if quick else [])
             t = time.perf_counter()
-            proc = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
-            wall = time.perf_counter() - t
-            line = [ln for ln in proc.stdout.splitlines() if ln.startswith("CACHE_RESULT ")][-1]
-            results[mode] = json.loads(line.removeprefix("CACHE_RESULT "))
-            results[mode]["process_wall_s"] = wall
+            results[mode] = run_child(["--cache-child", mode, "--rtol-cache", repr(rtol)], env,
+                                      "CACHE_RESULT", quick)
+            results[mode]["process_wall_s"] = time.perf_counter() - t
         results["cache_size_mb"] = sum(f.stat().st_size for f in Path(folder).rglob("*")
                                        if f.is_file()) / 2**20
     return results
