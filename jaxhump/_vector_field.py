@@ -17,8 +17,12 @@ trajectories are unchanged to the last bit.
 
 from __future__ import annotations
 
+import functools
+
 import equinox as eqx
+import jax
 import jax.numpy as jnp
+from jax.custom_derivatives import SymbolicZero
 from jaxtyping import Array, Float
 
 from ._road import AbstractRoad
@@ -82,15 +86,82 @@ class Forces(eqx.Module):
         return self.F_s[key] + self.F_c[key]
 
 
+def _is_multiple(p, denominator: int):
+    # p is one of 0, 1/denominator, ..., 3 (scalar bool).
+    scaled = p * denominator
+    return (scaled == jnp.round(scaled)) & (scaled >= 0) & (scaled <= 3 * denominator)
+
+
+def _root_power(a, p, denominator: int):
+    # a**p from square roots and products, for p a multiple of 1/denominator (4 or 8) in
+    # [0, 3]: a**(m + r/denominator) = a**m * a**(r/denominator), the fraction from the bits
+    # of r over sqrt(a), a**(1/4) and a**(1/8). Rounded like a product of correctly rounded
+    # roots (a few ulp); exp(p log a) loses |p log a| ulp more.
+    scaled = jnp.round(p * denominator)
+    m = jnp.floor(scaled / denominator)
+    r = scaled - denominator * m
+    root = jnp.sqrt(a)
+    frac = jnp.where(r >= denominator / 2, root, 1.0)
+    bit = denominator / 2
+    while bit > 1:
+        root, bit = jnp.sqrt(root), bit / 2
+        frac = frac * jnp.where(jnp.floor(r / bit) % 2 == 1, root, 1.0)
+    a2 = a * a
+    whole = jnp.where(m == 0, 1.0, jnp.where(m == 1, a, jnp.where(m == 2, a2, a2 * a)))
+    return whole * frac
+
+
+def _exp_power(a, p, denominator: int):
+    # exp(p log a) rather than a**p: XLA compiles it to a vectorised loop on the CPU, where
+    # its power is a call per element.
+    del denominator
+    return jnp.exp(p * jnp.log(a))
+
+
+@functools.partial(jax.custom_jvp, nondiff_argnums=(2,))
+def _power(a, p, denominator: int):
+    """`a**p` for `a > 0` and a scalar exponent `p`, chosen by the value of `p`.
+
+    The springs' exponents are quarter powers in the seed (1.25 and 1.5) and 1 in the
+    real presets: for `p` a multiple of `1/denominator` in [0, 3] the power is taken from
+    square roots (`a**1.5 = a sqrt(a)`), which costs about half of `exp(p log a)`, the
+    form for every other `p`. The choice is a `lax.cond` on the value, so a vehicle's
+    forces are the same to the last bit on every path, whether its exponents are known
+    when the program is traced or not; under a `vmap` over exponents both forms are
+    computed and the value picks one.
+    """
+    if jnp.ndim(p) != 0:
+        return jnp.where(_is_multiple(p, denominator), _root_power(a, p, denominator),
+                         _exp_power(a, p, denominator))
+    return jax.lax.cond(_is_multiple(p, denominator),
+                        functools.partial(_root_power, denominator=denominator),
+                        functools.partial(_exp_power, denominator=denominator), a, p)
+
+
+def _power_jvp(denominator, primals, tangents):
+    # The root form is piecewise constant in p, so the derivative is written out:
+    # d(a**p) = a**p (p da / a + log(a) dp), each term only where its tangent is not zero.
+    a, p = primals
+    da, dp = tangents
+    y = _power(a, p, denominator)
+    dy = jnp.zeros_like(y)
+    if not isinstance(da, SymbolicZero):
+        dy = dy + y * p * da / a
+    if not isinstance(dp, SymbolicZero):
+        dy = dy + y * jnp.log(a) * dp
+    return y, dy
+
+
+_power.defjvp(_power_jvp, symbolic_zeros=True)
+
+
 def _spring(k, n, D, eps: float):
     # k sgn(D) |D|**n, with a gradient-safe power at D = 0.
     if eps == 0.0:
         absD = jnp.abs(D)
         safe = jnp.where(absD > 0.0, absD, 1.0)
-        # exp(n log |D|) rather than |D|**n: the same to 2 ulp, and XLA compiles it to a
-        # vectorised loop on the CPU where its power is a call per element (1.3x faster).
-        return jnp.where(absD > 0.0, k * jnp.sign(D) * jnp.exp(n * jnp.log(safe)), 0.0)
-    return k * D * (D * D + eps * eps) ** (0.5 * (n - 1.0))
+        return jnp.where(absD > 0.0, k * jnp.sign(D) * _power(safe, n, 4), 0.0)
+    return k * D * _power(D * D + eps * eps, 0.5 * (n - 1.0), 8)
 
 
 def _damper(c_u, c_d, Ddot, eps: float):

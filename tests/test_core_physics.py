@@ -7,6 +7,7 @@ share one compiled solve (smoothing widths are static and each costs one compila
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 import diffrax
 import jax
@@ -231,6 +232,80 @@ def test_smoothed_forces_converge_pointwise():
         for e in (1e-2, 1e-4, 1e-6)
     ]
     assert errs[0] > errs[1] > errs[2] and errs[2] < 1e-6
+
+
+# ---------------------------------------------------------------- the springs' power
+POWER_BASES = np.geomspace(1e-4, 0.5, 97)
+
+
+@pytest.mark.parametrize("denominator", [4, 8])
+@pytest.mark.parametrize("p", [0.0, 0.125, 0.25, 0.5, 1.0, 1.25, 1.5, 1.75, 2.0, 2.625, 3.0,
+                               1.3, 0.8, -0.125, 3.25])
+def test_springs_power_is_within_a_few_ulp_of_the_long_double_power(p, denominator):
+    from jaxhump._vector_field import _power
+
+    y = np.asarray(_power(jnp.asarray(POWER_BASES), jnp.asarray(p), denominator))
+    ref = POWER_BASES.astype(np.longdouble) ** np.longdouble(p)
+    ulp = np.abs((y.astype(np.longdouble) - ref) / ref) / np.finfo(np.float64).eps
+    # The roots' products are within a few ulp; exp(p log a) adds |p log a| ulp.
+    roots = (p * denominator) % 1 == 0 and 0 <= p <= 3
+    bound = 4.0 if roots else 4.0 + np.abs(p * np.log(POWER_BASES))
+    assert np.all(ulp < bound), (p, float(np.max(ulp)))
+
+
+def test_springs_quarter_powers_are_taken_from_square_roots():
+    from jaxhump._vector_field import _power
+
+    a = jnp.asarray(POWER_BASES)
+    s = jnp.sqrt(a)
+    for p, form in ((1.0, a), (1.5, a * s), (1.25, a * jnp.sqrt(s)), (2.0, a * a)):
+        np.testing.assert_array_equal(np.asarray(_power(a, jnp.asarray(p), 4)), form)
+    # Not a quarter: exp(p log a), which differs from the roots in the last bits.
+    np.testing.assert_array_equal(np.asarray(_power(a, jnp.asarray(1.3), 4)),
+                                  np.asarray(jnp.exp(1.3 * jnp.log(a))))
+
+
+def test_springs_power_is_the_same_to_the_bit_traced_constant_or_batched():
+    from jaxhump._vector_field import _power
+
+    a = jnp.asarray(POWER_BASES)
+    for p in (1.25, 1.3):
+        traced = jax.jit(lambda a, p: _power(a, p, 4))(a, jnp.asarray(p))
+        constant = jax.jit(functools.partial(lambda a, p: _power(a, jnp.asarray(p), 4), p=p))(a)
+        batched = jax.vmap(lambda p: _power(a, p, 4))(jnp.asarray([1.25, 1.3]))
+        np.testing.assert_array_equal(traced, constant)
+        np.testing.assert_array_equal(traced, batched[(1.25, 1.3).index(p)])
+    # The vector field too: a vehicle whose exponents vary under vmap gets the same forces.
+    y = jnp.asarray(np.random.default_rng(1).normal(scale=1e-2, size=8))
+    f = jaxhump.vector_field(0.3, y, jaxhump.ModelArgs(SEED, ROAD, jnp.asarray(15.0)))
+    other = dataclasses.replace(SEED, n_f2=1.4)
+    stacked = jax.tree.map(lambda u, w: jnp.stack([u, w]), SEED, other)
+    fs = jax.vmap(lambda veh: jaxhump.vector_field(
+        0.3, y, jaxhump.ModelArgs(veh, ROAD, jnp.asarray(15.0))))(stacked)
+    np.testing.assert_array_equal(fs[0], f)
+
+
+@pytest.mark.parametrize("p", [1.25, 1.5, 1.3])
+def test_springs_power_derivatives_are_those_of_the_power(p):
+    from jaxhump._vector_field import _power
+
+    a = jnp.asarray(POWER_BASES)
+
+    def ours(a, p):
+        return jnp.sum(jnp.sin(_power(a, p, 4)))
+
+    def reference(a, p):
+        return jnp.sum(jnp.sin(a ** p))
+
+    got = jax.grad(ours, argnums=(0, 1))(a, jnp.asarray(p))
+    want = jax.grad(reference, argnums=(0, 1))(a, jnp.asarray(p))
+    for g, w in zip(got, want):
+        np.testing.assert_allclose(g, w, rtol=1e-13)
+    # Forward mode over the base alone, the sensitivities' use, and a second derivative.
+    _, t = jax.jvp(lambda a: _power(a, jnp.asarray(p), 4), (a,), (jnp.ones_like(a),))
+    np.testing.assert_allclose(t, p * a ** (p - 1.0), rtol=1e-13)
+    second = jax.grad(jax.grad(lambda x: _power(x, jnp.asarray(p), 4)))(0.03)
+    np.testing.assert_allclose(second, p * (p - 1.0) * 0.03 ** (p - 2.0), rtol=1e-12)
 
 
 # ---------------------------------------------------------------- the road

@@ -30,9 +30,11 @@ FLAT = jaxhump.HumpRoad(h=0.0, A=0.0)
 def test_default_vehicle_trajectories_are_pinned_bit_for_bit():
     # With every force option off the vector field is the seed's, operation for operation.
     # The file was computed on main before those options existed, and computed again when
-    # the springs' power became exp(n log |D|) (the same to 2 ulp): the RK4 run then moved
-    # by 2e-16 m and the adaptive runs by up to 1.3e-7 m, inside their tolerance (the step
-    # controller's choices follow the last bits).
+    # the springs' power became exp(n log |D|) (the same to 2 ulp), and again when quarter
+    # powers came to be taken from square roots (closer to the exact power): each time the
+    # RK4 run moved by 2e-16 m (3e-16 m the second time) and the adaptive runs by up to
+    # 1.3e-7 m (1.1e-7 m), inside their tolerance (the step controller's choices follow the
+    # last bits).
     ref = np.load(DATA / "seed_trajectories.npz")
     veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
     runs = {
