@@ -430,9 +430,11 @@ def main() -> None:
     if opts.jax_rtols is None:
         opts.jax_rtols = [1e-6, 1e-8] if opts.quick else [1e-6, 1e-8, 1e-10]
     if opts.jax_dts is None:
-        opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 5e-4, 2.5e-4]
+        opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 7e-4, 6e-4,
+                                                         5e-4, 2.5e-4]
     if opts.jax_dts_devices is None:
-        opts.jax_dts_devices = [2e-3] if opts.quick else [3e-3, 2e-3, 5e-4]
+        opts.jax_dts_devices = [2e-3] if opts.quick else [3e-3, 2e-3, 1e-3, 7e-4, 6e-4, 5e-4,
+                                                          2.5e-4]
     opts.cyrk_rtols = [1e-5, 1e-7, 1e-9] if opts.quick else [1e-5, 1e-6, 1e-7, 1e-8, 1e-9,
                                                                1e-10]
     opts.rk4_steps = [128, 512] if opts.quick else [256, 1024]
