@@ -13,8 +13,10 @@ from jaxhump's code, and checked against `jaxhump.vector_field` at the start):
 - jaxhump `scan_speeds` (Dopri8, the step controller told the corners), several rtol, and
   its fixed-step path (`SolverOptions(loop="scan", dt=...)`: RK4 on a grid of steps laid on
   every corner of both wheels), several dt; compilation is done beforehand on a chunk of the
-  same shape, so the time is the steady state; and the fixed-step path split over both cores
+  same shape, so the time is the steady state; the fixed-step path split over both cores
   (two host devices, `XLA_FLAGS=--xla_force_host_platform_device_count=2`, in a subprocess);
+  and both with the suspension dampers' switches located inside the steps
+  (`SolverOptions(locate_switches=True)`);
 - CyRK's C++ DOP853 called from numba (`nbsolve2_ivp`, `cfunc` right-hand side), restarted at
   every corner of both wheels' trapezoids, several rtol (atol = rtol / 100 throughout);
 - numba fixed-step RK4, `dt = T / N`, several N;
@@ -117,14 +119,15 @@ class CompileTimer:
         self.active = False
 
 
-def jaxhump_scan(speeds, proto, rtol, chunk_size=64, dt=None):
-    """The adaptive scan at `rtol`, or with `dt` the fixed-step one (RK4 on the corners)."""
+def jaxhump_scan(speeds, proto, rtol, chunk_size=64, dt=None, located=False):
+    """The adaptive scan at `rtol`, or with `dt` the fixed-step one (RK4 on the corners;
+    `located`: with the dampers' switches located inside the steps)."""
     import jaxhump
 
     if dt is None:
         options = jaxhump.SolverOptions(rtol=rtol, atol=rtol * 1e-2)
     else:
-        options = jaxhump.SolverOptions(loop="scan", dt=dt)
+        options = jaxhump.SolverOptions(loop="scan", dt=dt, locate_switches=located)
     return jaxhump.scan_speeds(
         jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, t_end=proto["t_end"],
         t_transient=proto["t_first"], x0="seed", options=options,
@@ -191,7 +194,7 @@ def cache_child(mode: str, quick: bool, rtol: float) -> None:
     print("CACHE_RESULT " + json.dumps(out))
 
 
-def devices_child(name: str, quick: bool, dt: float) -> None:
+def devices_child(name: str, quick: bool, dt: float, located: bool) -> None:
     """Run in a subprocess with two host devices: the fixed-step scan split over both CPU
     cores (warm-up call, then the timed one); prints its times and the reference speeds'
     Poincare points."""
@@ -199,9 +202,9 @@ def devices_child(name: str, quick: bool, dt: float) -> None:
 
     proto = protocols(quick)[name]
     speeds = proto["speeds"]
-    jaxhump_scan(speeds, proto, None, dt=dt)
+    jaxhump_scan(speeds, proto, None, dt=dt, located=located)
     t = Clock()
-    ds = jaxhump_scan(speeds, proto, None, dt=dt)
+    ds = jaxhump_scan(speeds, proto, None, dt=dt, located=located)
     wall, cpu = t.read()
     sub = ref_subset(speeds.size, proto["n_ref"])
     pts = jaxhump_points(ds)
@@ -219,10 +222,10 @@ def run_child(args: list[str], env: dict, tag: str, quick: bool) -> dict:
     return json.loads(line.removeprefix(tag + " "))
 
 
-def two_devices(name: str, quick: bool, dt: float) -> dict:
+def two_devices(name: str, quick: bool, dt: float, located: bool = False) -> dict:
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    return run_child(["--devices-child", name, "--dt-child", str(dt)], env, "DEVICES_RESULT",
-                     quick)
+    args = ["--devices-child", name, "--dt-child", str(dt)] + (["--located-child"] * located)
+    return run_child(args, env, "DEVICES_RESULT", quick)
 
 
 def measure_cache(quick: bool, rtol: float) -> dict:
@@ -295,6 +298,8 @@ def run_protocol(name, proto, opts, timer, rows):
             for r in (opts.jax_rtols if name == "seed" else opts.jax_rtols[:2])]
     runs += [("jaxhump fixed steps", f"dt {dt:g}", dict(rtol=None, dt=dt))
              for dt in opts.jax_dts]
+    runs += [("jaxhump fixed, located", f"dt {dt:g}", dict(rtol=None, dt=dt, located=True))
+             for dt in opts.jax_dts_located]
     for method, setting, kw in runs:
         with timer:
             t = time.perf_counter()
@@ -312,11 +317,13 @@ def run_protocol(name, proto, opts, timer, rows):
             {"compile_s": compile_s, "warmup_call_s": t_warm,
              "steps_per_speed": float(ds.num_steps.mean())})
 
-    for dt in opts.jax_dts_devices:
-        res = two_devices(name, opts.quick, dt)
-        add("jaxhump fixed, 2 cores", f"dt {dt:g}", (res["time_s"], res["cpu_s"]),
-            [np.asarray(p) for p in res["points"]],
-            {"devices": res["devices"], "steps_per_speed": res["steps_per_speed"]})
+    for located, dts in ((False, opts.jax_dts_devices), (True, opts.jax_dts_located_devices)):
+        for dt in dts:
+            res = two_devices(name, opts.quick, dt, located)
+            method = "jaxhump located, 2 cores" if located else "jaxhump fixed, 2 cores"
+            add(method, f"dt {dt:g}", (res["time_s"], res["cpu_s"]),
+                [np.asarray(p) for p in res["points"]],
+                {"devices": res["devices"], "steps_per_speed": res["steps_per_speed"]})
 
     for method, rtol in (("DOP853", 1e-8), ("RK45", 1e-6)):
         t = Clock()
@@ -338,7 +345,8 @@ def plot(rows, path):
         return
     fig, axes = plt.subplots(1, len(names), figsize=(6.0 * len(names), 4.6), squeeze=False)
     style = {"jaxhump scan_speeds": "o-", "jaxhump fixed steps": "P-",
-             "jaxhump fixed, 2 cores": "X--", "CyRK DOP853": "s-",
+             "jaxhump fixed, 2 cores": "X--", "jaxhump fixed, located": "*-",
+             "jaxhump located, 2 cores": "*--", "CyRK DOP853": "s-",
              "numba RK4": "^-",
              "SciPy DOP853": "D", "SciPy RK45": "v--"}
     for ax, name in zip(axes[0], names):
@@ -418,11 +426,16 @@ def main() -> None:
     ap.add_argument("--jax-dts", type=float, nargs="+", help="jaxhump fixed steps dt, s")
     ap.add_argument("--jax-dts-devices", type=float, nargs="*",
                     help="dt of the fixed-step runs split over two host devices (subprocesses)")
+    ap.add_argument("--jax-dts-located", type=float, nargs="*",
+                    help="dt of fixed-step runs with the dampers' switches located")
+    ap.add_argument("--jax-dts-located-devices", type=float, nargs="*",
+                    help="the same, split over two host devices (subprocesses)")
     ap.add_argument("--devices-child", help=argparse.SUPPRESS)
+    ap.add_argument("--located-child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--dt-child", type=float, help=argparse.SUPPRESS)
     opts = ap.parse_args()
     if opts.devices_child:
-        devices_child(opts.devices_child, opts.quick, opts.dt_child)
+        devices_child(opts.devices_child, opts.quick, opts.dt_child, opts.located_child)
         return
     if opts.cache_child:
         cache_child(opts.cache_child, opts.quick, opts.rtol_cache)
@@ -432,6 +445,10 @@ def main() -> None:
     if opts.jax_dts is None:
         opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 7e-4, 6e-4,
                                                          5e-4, 2.5e-4]
+    if opts.jax_dts_located is None:
+        opts.jax_dts_located = [1e-3] if opts.quick else [1e-3, 5e-4, 4e-4, 2.5e-4]
+    if opts.jax_dts_located_devices is None:
+        opts.jax_dts_located_devices = [] if opts.quick else [1e-3, 5e-4, 4e-4, 2.5e-4]
     if opts.jax_dts_devices is None:
         opts.jax_dts_devices = [2e-3] if opts.quick else [3e-3, 2e-3, 1e-3, 7e-4, 6e-4, 5e-4,
                                                           2.5e-4]

@@ -41,6 +41,9 @@ def register(sub) -> None:
     p.add_argument("--fixed-steps", action="store_true",
                    help="with --dt: fixed steps laid on every corner of both wheels (the fast "
                    "path, no error control: check by halving --dt)")
+    p.add_argument("--locate-switches", action="store_true",
+                   help="with --fixed-steps: find the suspension dampers' switches inside "
+                   "the steps and split those steps there (far more accurate below 1 ms)")
     p.add_argument("--out", default="out", help="output folder (default out/)")
     add_param_arguments(p)
     add_road_arguments(p)
@@ -101,7 +104,10 @@ def run(args) -> int:
                 raise ValueError("--fixed-steps needs --dt (the largest step, s, e.g. 0.002)")
             from ._solve import SolverOptions
 
-            solver["options"] = SolverOptions(loop="scan", dt=args.dt)
+            solver["options"] = SolverOptions(loop="scan", dt=args.dt,
+                                              locate_switches=args.locate_switches)
+        elif args.locate_switches:
+            raise ValueError("--locate-switches needs --fixed-steps and --dt")
         vehicle, road = params_from_args(args)
         road = road_from_args(args, road, periodic=True)
         for v in panels:

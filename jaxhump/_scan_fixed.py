@@ -20,7 +20,14 @@ period, evaluated once, serves them all. A stage on a node takes the input of th
 piece (it is evaluated a `1e-9` fraction of the step inside it), so the input's jump at a
 corner is never read from the wrong side. The one kink no grid can know is the suspension
 dampers' switch (`c_u != c_d`, at zero relative velocity): it limits the order where it falls
-inside a step.
+inside a step. With `SolverOptions(locate_switches=True)` a step over which a suspension
+damper's relative velocity changes sign is taken again as two steps, to the switch and from
+it, the switch time found on the cubic Hermite interpolant of that velocity over the step
+(its values at both ends, its rates from the first and last stages; a few Newton iterations
+from the secant's root). A step is one lane of a chunk: where any lane switches, up to
+`_SPLIT_LANES` such lanes are gathered and stepped again together (all the chunk's lanes
+where more switch at once), under a `lax.cond` that skips the rest. Other kinks (the travel
+stops, a tyre leaving the road) are not located.
 
 Accuracy is set by `dt`, not by a tolerance: there is no error estimate. Check a result by
 halving `dt` (the benchmark `benchmarks/bench_accuracy.py` gives the error against `dt` on
@@ -45,7 +52,7 @@ from jax.sharding import PartitionSpec as P
 
 from ._road import AbstractRoad
 from ._solve import SolverOptions, _Inputs, erk_coefficients, erk_step
-from ._vector_field import ModelArgs, vector_field
+from ._vector_field import ModelArgs, deformations, vector_field
 from ._vehicle import Vehicle
 
 __all__ = ["FixedProtocol", "device_mesh", "phase_grid", "scan_chunk_fixed",
@@ -55,6 +62,8 @@ __all__ = ["FixedProtocol", "device_mesh", "phase_grid", "scan_chunk_fixed",
 _MERGE = 1e-9
 #: A stage on a step's end is evaluated this fraction of the step inside it.
 _INSIDE = 1e-9
+#: Steps taken again at a damper's switch are gathered into batches of this many lanes.
+_SPLIT_LANES = 4
 
 
 class FixedProtocol(eqx.Module):
@@ -126,6 +135,27 @@ def start_periods(road: AbstractRoad, period: np.ndarray, m_first: np.ndarray) -
     return np.minimum(np.floor(-origin / period + 1e-9), m_first)
 
 
+def _hermite_root(g0, d0, g1, d1, iterations: int = 4):
+    """A root in [0, 1] of the cubic Hermite interpolant with values `g0`, `g1` and
+    derivatives `d0`, `d1` (per unit of the interval) at 0 and 1, where `g0 g1 < 0`:
+    Newton's iterations from the secant's root, each kept inside the bracket."""
+    s = g0 / (g0 - g1)
+    lo, hi = jnp.zeros_like(s), jnp.ones_like(s)
+    positive = g0 > 0.0
+    for _ in range(iterations):
+        s2, s3 = s * s, s * s * s
+        value = ((2.0 * s3 - 3.0 * s2 + 1.0) * g0 + (s3 - 2.0 * s2 + s) * d0
+                 + (3.0 * s2 - 2.0 * s3) * g1 + (s3 - s2) * d1)
+        slope = ((6.0 * s2 - 6.0 * s) * (g0 - g1) + (3.0 * s2 - 4.0 * s + 1.0) * d0
+                 + (3.0 * s2 - 2.0 * s) * d1)
+        below = (value > 0.0) == positive
+        lo, hi = jnp.where(below, s, lo), jnp.where(below, hi, s)
+        newton = s - value / jnp.where(slope != 0.0, slope, 1.0)
+        inside = (newton > lo) & (newton < hi) & (slope != 0.0)
+        s = jnp.where(inside, newton, 0.5 * (lo + hi))
+    return s
+
+
 def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts, k_start,
            phases, is_sample, steady, proto: FixedProtocol):
     """Integrate the speeds of a chunk together (per-speed arrays of shape (n,)).
@@ -164,11 +194,68 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     def stage_field(t, y, u):
         return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
 
+    def switching(t, y, v, road_):  # one speed
+        # The suspension dampers' relative velocities, m/s: where they change sign, the
+        # dampers switch from c_u to c_d.
+        _, Ddot, _ = deformations(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v))
+        return jnp.stack([Ddot["f2"], Ddot["r2"]])
+
+    def switching_rate(t, y, dy, v, road_):  # one speed: the velocities' rates along dy
+        return jax.jvp(lambda y_: switching(t, y_, v, road_), (y,), (dy,))[1]
+
+    switching_lanes = jax.vmap(switching, in_axes=(0, 1, 0, 0), out_axes=1)
+    switching_rates = jax.vmap(switching_rate, in_axes=(0, 1, 1, 0, 0), out_axes=1)
+
+    def split_at_switches(y, y_next, k1, k_last, t, h, u_i):
+        # Where a suspension damper switches inside the step, take it again as two steps,
+        # to the switch and from it (`SolverOptions.locate_switches`). The velocity's rate
+        # at the end is the last stage's (its time is the step's end, c = 1).
+        u_first, u_last = (jax.tree.map(lambda v, i=i: v[i], u_i) for i in (0, -1))
+        g0 = switching_lanes(t, y, speeds_ms, u_first)
+        g1 = switching_lanes(t + h, y_next, speeds_ms, u_last)
+        crossed = g0 * g1 < 0.0  # (2 dampers, speeds)
+        lanes = jnp.any(crossed, axis=0)
+
+        def split(lane):
+            # The steps of the lanes `lane` (indices; n_lanes: none) taken again as two.
+            g0_, g1_, crossed_ = g0[:, lane], g1[:, lane], crossed[:, lane]
+            y_, yn_, k1_, kl_ = y[:, lane], y_next[:, lane], k1[:, lane], k_last[:, lane]
+            t_, h_, v_ = t[lane], h[lane], speeds_ms[lane]
+            uf_, ul_ = (jax.tree.map(lambda a: a[lane], u) for u in (u_first, u_last))
+            rate0 = switching_rates(t_, y_, k1_, v_, uf_)
+            rate1 = switching_rates(t_ + h_, yn_, kl_, v_, ul_)
+            s = _hermite_root(g0_, h_ * rate0, g1_, h_ * rate1)
+            tau = h_ * jnp.min(jnp.where(crossed_, s, 1.0), axis=0)
+            # The road input at the stages of both steps, in one evaluation.
+            u_split = road_input(jnp.stack([t_, t_ + tau]), jnp.stack([tau, h_ - tau]), v_)
+
+            def lanes_field(t, y, u):
+                return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, v_, u)
+
+            first, second = (jax.tree.map(lambda a, i=i: a[i], u_split) for i in (0, 1))
+            y_mid, _ = erk_step(coefficients, y_, t_, tau, first, lanes_field, k1=k1_)
+            y_split, _ = erk_step(coefficients, y_mid, t_ + tau, h_ - tau, second, lanes_field)
+            return y_split
+
+        def split_some(_):
+            lane = jnp.nonzero(lanes, size=_SPLIT_LANES, fill_value=0)[0]
+            used = jnp.arange(_SPLIT_LANES) < jnp.sum(lanes)
+            y_split = split(lane)
+            return y_next.at[:, jnp.where(used, lane, n_lanes)].set(y_split, mode="drop")
+
+        def split_all(_):
+            return jnp.where(lanes[None, :], split(jnp.arange(n_lanes)), y_next)
+
+        count = jnp.sum(lanes)
+        branch = jnp.where(count == 0, 0, jnp.where(count <= _SPLIT_LANES, 1, 2))
+        y_new = jax.lax.switch(branch, (lambda _: y_next, split_some, split_all), None)
+        return y_new, lanes
+
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)
 
-    def road_input(t_i, h):
-        grid = inputs(t_i[:, None, :] + inside[None, :, None] * h[:, None, :], speeds_ms)
+    def road_input(t_i, h, speeds=speeds_ms):
+        grid = inputs(t_i[:, None, :] + inside[None, :, None] * h[:, None, :], speeds)
         return _Inputs(*(x[:, stage_of, :] for x in grid))  # fields (steps, stages, speeds)
 
     if proto.steady:
@@ -190,10 +277,15 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
 
         def step(y, xs):
             t, dt, u_i = xs
-            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
-            return y_next, (y, k1[1])
+            if not options.locate_switches:
+                y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
+                return y_next, (y, k1[1], jnp.zeros(n_lanes, dtype=bool))
+            y_next, k1, k_last = erk_step(coefficients, y, t, dt, u_i, stage_field,
+                                          last=True)
+            y_next, split = split_at_switches(y, y_next, k1, k_last, t, dt, u_i)
+            return y_next, (y, k1[1], split)
 
-        y_new, (y_nodes, acc) = jax.lax.scan(step, y, (t_i, h, u))
+        y_new, (y_nodes, acc, splits) = jax.lax.scan(step, y, (t_i, h, u))
         good = jnp.all(jnp.isfinite(y_new), axis=0)
         recorded = active & good & (k >= m_first) & (k <= last_recorded)
         w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)
@@ -209,7 +301,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         index = k + 1.0 - m_first
         row = jnp.where(active & (index >= 0), index, points.shape[1]).astype(jnp.int32)
         points = points.at[jnp.arange(n_lanes), row].set(y.T, mode="drop")
-        steps = steps + jnp.where(active, n_steps, 0)
+        steps = steps + jnp.where(active, n_steps + jnp.sum(splits, axis=0), 0)
         return y, ok, steps, sumsq, sumsq_y, points
 
     def period_step(carry, j):

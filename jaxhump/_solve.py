@@ -99,6 +99,14 @@ class SolverOptions(eqx.Module):
             under forward-mode differentiation. Derivatives are JAX's own through the
             scan (`adjoint` is not used). It needs concrete `t0`, `t1` and saves every
             step (`ts=None`).
+        locate_switches: with fixed steps in `scan_speeds` (`loop="scan"`, exact model):
+            where a suspension damper's relative velocity changes sign inside a step (its
+            switch from `c_u` to `c_d`, a kink of the vector field), find the switch time on
+            the cubic Hermite interpolant of that velocity over the step and take the step
+            again as two, to the switch and from it. It restores the tableau's order at
+            small `dt` (seed protocol, RK4 at 0.25 ms: 8.6e-10 -> 4e-11 m in a prototype;
+            `benchmarks/proto_kink_split.py`) for a few per cent more time. False (default):
+            the steps ignore the switches.
 
     Example:
         >>> import jaxhump
@@ -118,6 +126,7 @@ class SolverOptions(eqx.Module):
     jump_times: Literal["road", "none"] = eqx.field(default="road", static=True)
     max_humps: int | None = eqx.field(default=None, static=True)
     loop: Literal["diffrax", "scan"] = eqx.field(default="diffrax", static=True)
+    locate_switches: bool = eqx.field(default=False, static=True)
 
     def __check_init__(self):
         check_solver_options(rtol=self.rtol, atol=self.atol, smoothing=self.smoothing,
@@ -139,6 +148,19 @@ class SolverOptions(eqx.Module):
             raise ValueError(f"jump_times = {self.jump_times!r} is not one of 'road', 'none'")
         if self.loop not in ("diffrax", "scan"):
             raise ValueError(f"loop = {self.loop!r} is not one of 'diffrax', 'scan'")
+        if not isinstance(self.locate_switches, bool):
+            raise TypeError(f"locate_switches must be True or False, got "
+                            f"{self.locate_switches!r}")
+        if self.locate_switches and (self.loop != "scan" or self.smoothing != 0.0):
+            raise ValueError(
+                f"locate_switches = True needs fixed steps of the exact model "
+                f"(loop = 'scan', smoothing = 0), got loop = {self.loop!r}, smoothing = "
+                f"{self.smoothing!r}")
+        if (self.locate_switches and isinstance(self.solver, diffrax.AbstractERK)
+                and float(self.solver.tableau.c[-1]) != 1.0):
+            raise ValueError(
+                f"locate_switches = True needs a tableau whose last stage is at the step's "
+                f"end (RK4, Tsit5, Dopri5, Dopri8, ...), got {type(self.solver).__name__}")
         if self.loop == "scan":
             if self.dt is None:
                 raise ValueError("loop = 'scan' needs a fixed step: give dt (s, > 0)")
@@ -187,11 +209,13 @@ class SolverOptions(eqx.Module):
         )
 
     def attrs(self) -> dict:
-        """The options as dataset attributes (solver name, tolerances, step, smoothing)."""
+        """The options as dataset attributes (solver name, tolerances, step, smoothing, loop,
+        whether the dampers' switches are located: 0 or 1)."""
         solver = self.solver if self.solver is not None else default_solver(self.dt)
         return {"solver": type(solver).__name__, "rtol": float(self.rtol),
                 "atol": float(self.atol), "dt": "adaptive" if self.dt is None else float(self.dt),
-                "smoothing": float(self.smoothing), "loop": self.loop}
+                "smoothing": float(self.smoothing), "loop": self.loop,
+                "locate_switches": int(self.locate_switches)}
 
 
 #: Humps listed to the step controller when the speed or the layout is traced (no bound
@@ -296,6 +320,7 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     Returns:
         `SimulationResult`.
     """
+    _refuse_located_switches(options, "solve")
     if options.loop == "scan":
         return _solve_scan(vehicle, road, speed_ms, y0, t0, t1, ts, options)
     args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
@@ -347,6 +372,12 @@ def _result(road, speed_ms, ts, ys, dys, result, num_steps, solved) -> Simulatio
     )
 
 
+def _refuse_located_switches(options: SolverOptions, name: str) -> None:
+    if options.locate_switches:
+        raise ValueError(f"locate_switches = True is used by scan_speeds' fixed steps; "
+                         f"{name} takes its steps as they come (locate_switches = False)")
+
+
 def erk_coefficients(solver: diffrax.AbstractERK):
     """`(c, a, b)` of an explicit Runge-Kutta solver's tableau, as NumPy arrays.
 
@@ -360,7 +391,8 @@ def erk_coefficients(solver: diffrax.AbstractERK):
     return c, a, b
 
 
-def erk_step(coefficients, y, t, h, stage_inputs, field, *, stages: bool = False):
+def erk_step(coefficients, y, t, h, stage_inputs, field, *, stages: bool = False,
+             last: bool = False, k1=None):
     """One explicit Runge-Kutta step, from `t` (s) over `h` (s).
 
     Args:
@@ -373,6 +405,8 @@ def erk_step(coefficients, y, t, h, stage_inputs, field, *, stages: bool = False
         field: `field(t, y, u)`, the vector field at time `t` and state `y` with one
             stage's input `u`; with `stages=True`, `field(t, y, u) -> (dy/dt, aux)`.
         stages: also return every stage's state and `aux`.
+        last: also return the last stage's vector field (`(y_next, k1, k_last)`).
+        k1: the vector field at the step's start, if known (not with `stages`).
 
     Returns:
         `(y_next, k1)`: the state after the step and the vector field at its start; with
@@ -385,6 +419,9 @@ def erk_step(coefficients, y, t, h, stage_inputs, field, *, stages: bool = False
         for l_, coeff in enumerate(a[j - 1] if j > 0 else ()):
             if coeff != 0.0:
                 yj = yj + (h * coeff) * k[l_]
+        if j == 0 and k1 is not None:
+            k.append(k1)
+            continue
         uj = jax.tree.map(lambda v, j=j: v[j], stage_inputs)
         out = field(t + c[j] * h, yj, uj)
         if stages:
@@ -398,6 +435,8 @@ def erk_step(coefficients, y, t, h, stage_inputs, field, *, stages: bool = False
             y_next = y_next + (h * coeff) * k[j]
     if stages:
         return y_next, jnp.stack(ys), jax.tree.map(lambda *v: jnp.stack(v), *aux)
+    if last:
+        return y_next, k[0], k[-1]
     return y_next, k[0]
 
 
@@ -566,6 +605,7 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     """
     if options.loop != "scan":
         raise ValueError("solve_with_tangents needs SolverOptions(loop='scan')")
+    _refuse_located_switches(options, "solve_with_tangents")
     p_shape, d_shape = jnp.shape(p), jnp.shape(directions)
     if len(d_shape) != len(p_shape) + 1 or tuple(d_shape[1:]) != tuple(p_shape):
         accepted = "(k" + "".join(f", {n}" for n in p_shape) + ("," if not p_shape else "") + ")"

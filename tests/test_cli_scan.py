@@ -35,6 +35,13 @@ def test_fixed_steps(tmp_path):
     ds = jaxhump.load_scan(out / "scan.nc")
     assert ds.attrs["loop"] == "scan" and ds.attrs["dt"] == 1e-3
     assert ds.attrs["steps_per_period"] >= 32 and not ds.failed.any()
+    assert ds.attrs["locate_switches"] == 0
+    located = tmp_path / "located"
+    assert main(ARGS + ["--fixed-steps", "--dt", "1e-3", "--locate-switches", "--out",
+                        str(located)]) == 0
+    ds_located = jaxhump.load_scan(located / "scan.nc")
+    assert ds_located.attrs["locate_switches"] == 1
+    assert np.all(ds_located.num_steps.values > ds.num_steps.values)  # steps split at switches
 
 
 def test_params_file_and_overrides(tmp_path, capsys):
@@ -60,6 +67,7 @@ def test_params_file_and_overrides(tmp_path, capsys):
         (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
         (["--road", "n_humps=inf"], "HumpRoad.n_humps = inf is outside the accepted range"),
         (["--fixed-steps"], "--fixed-steps needs --dt"),
+        (["--locate-switches"], "--locate-switches needs --fixed-steps and --dt"),
     ],
 )
 def test_bad_arguments(tmp_path, capsys, extra, match):

@@ -11,6 +11,7 @@ import subprocess
 import sys
 import textwrap
 
+import jax.numpy as jnp
 import numpy as np
 import pytest
 from test_core_reference import SEED_ROAD, TABLE1, reference_solution
@@ -74,6 +75,66 @@ def test_converges_as_the_steps_shrink():
     # in its step it falls changes with dt, so the error falls unevenly (measured: 9.3e-8 m
     # at 4 ms, 2.9e-9 at 0.5 ms, 1.6e-9 at 0.25 ms, 1.2e-10 at 0.125 ms).
     assert fine < 5e-9 and fine < coarse / 16.0, (coarse, fine)
+
+
+def test_located_switches_restore_the_order():
+    # With the suspension dampers' switches located inside the steps, RK4 at 1 ms comes
+    # within 6e-10 m of the independent reference, against 2e-8 m without (measured).
+    veh = jaxhump.Vehicle(**TABLE1)
+    road = jaxhump.HumpRoad(**SEED_ROAD)
+    plain = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(1e-3), **PROTOCOL)
+    located = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(1e-3, locate_switches=True),
+                                  **PROTOCOL)
+    errors = []
+    for ds in (plain, located):
+        e = 0.0
+        for i, v in enumerate(SPEEDS):
+            n = int(ds.n_valid[i])
+            ts = float(ds.t_first[i]) + float(ds.hump_period[i]) * np.arange(n)
+            ref = reference_solution(TABLE1, SEED_ROAD, v, "seed", rear_lead=False,
+                                     ts=np.concatenate([[0.0], ts]))[1:]
+            e = max(e, np.max(np.abs(ds.poincare.values[i, :n, 0] - ref[:, 0])))
+        errors.append(e)
+    assert errors[1] < 2e-9 and errors[1] < errors[0] / 10.0, errors
+    # Every step taken again at a switch counts as one more step.
+    assert np.all(located.num_steps.values > plain.num_steps.values)
+    assert located.attrs["locate_switches"] == 1 and plain.attrs["locate_switches"] == 0
+
+
+def test_located_switches_in_many_lanes_at_once():
+    # Six speeds 1e-6 km/h apart switch in the same steps: more lanes than one gathered
+    # batch holds, so those steps are taken again over the whole chunk; a speed alone is
+    # gathered. Both split the same steps and are as accurate (they differ in the last
+    # bits, which may decide whether a switch just at a step's end falls inside it).
+    kw = dict(PROTOCOL, options=fixed(1e-3, locate_switches=True))
+    speeds = 52.0 + 1e-6 * np.arange(6)
+    many = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
+    alone = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, chunk_size=1,
+                                **kw)
+    ref = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, rtol=1e-12,
+                              atol=1e-14, **PROTOCOL)
+    np.testing.assert_array_equal(many.num_steps.values, alone.num_steps.values)
+    for ds in (many, alone):
+        assert np.nanmax(np.abs(ds.poincare.values[..., 0] - ref.poincare.values[..., 0])) < 2e-9
+    np.testing.assert_allclose(many.poincare.values, alone.poincare.values, rtol=0, atol=5e-9)
+
+
+def test_located_switches_refuse_what_they_cannot_do():
+    with pytest.raises(TypeError, match="locate_switches must be True or False, got 1"):
+        jaxhump.SolverOptions(loop="scan", dt=1e-3, locate_switches=1)
+    with pytest.raises(ValueError, match="locate_switches = True needs fixed steps of the "
+                                         "exact model .*loop = 'diffrax'"):
+        jaxhump.SolverOptions(locate_switches=True)
+    with pytest.raises(ValueError, match="smoothing = 0.001"):
+        jaxhump.SolverOptions(loop="scan", dt=1e-3, smoothing=1e-3, locate_switches=True)
+    with pytest.raises(ValueError, match="last stage is at the step's end.*Ralston"):
+        import diffrax
+
+        jaxhump.SolverOptions(loop="scan", dt=1e-3, solver=diffrax.Ralston(),
+                              locate_switches=True)
+    with pytest.raises(ValueError, match="locate_switches = True is used by scan_speeds"):
+        jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.1,
+                      None, fixed(1e-3, locate_switches=True))
 
 
 def test_grid_holds_every_corner_and_sample():
