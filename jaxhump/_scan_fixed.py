@@ -217,7 +217,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         lanes = jnp.any(crossed, axis=0)
 
         def split(lane):
-            # The steps of the lanes `lane` (indices; n_lanes: none) taken again as two.
+            # The steps of the lanes `lane` (indices into the chunk) taken again as two.
             g0_, g1_, crossed_ = g0[:, lane], g1[:, lane], crossed[:, lane]
             y_, yn_, k1_, kl_ = y[:, lane], y_next[:, lane], k1[:, lane], k_last[:, lane]
             t_, h_, v_ = t[lane], h[lane], speeds_ms[lane]

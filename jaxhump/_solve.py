@@ -103,10 +103,10 @@ class SolverOptions(eqx.Module):
             where a suspension damper's relative velocity changes sign inside a step (its
             switch from `c_u` to `c_d`, a kink of the vector field), find the switch time on
             the cubic Hermite interpolant of that velocity over the step and take the step
-            again as two, to the switch and from it. It restores the tableau's order at
-            small `dt` (seed protocol, RK4 at 0.25 ms: 8.6e-10 -> 4e-11 m in a prototype;
-            `benchmarks/proto_kink_split.py`) for a few per cent more time. False (default):
-            the steps ignore the switches.
+            again as two, to the switch and from it. It restores the tableau's order (seed
+            protocol, RK4: 0.5 ms 2.1e-9 -> 2.1e-10 m, 0.25 ms 8.6e-10 -> 1.4e-11 m;
+            `benchmarks/bench_accuracy.py`) for 1.0-1.7x the time at the same `dt`. False
+            (default): the steps ignore the switches.
 
     Example:
         >>> import jaxhump
