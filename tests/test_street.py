@@ -152,8 +152,11 @@ def test_speed_profile_in_simulate_matches_a_time_shifted_constant_speed_run():
     half = SpeedProfile([0.0, 1.0], [10.0, 10.0], reference_kmh=20.0)
     st = Street(humps=(RoundTop(),), positions=jnp.array([3.0]), speed_profile=half)
     st_plain = Street(humps=(RoundTop(),), positions=jnp.array([3.0]))
-    a = jaxhump.simulate(_car(), st, 20.0, 3.0)
-    b = jaxhump.simulate(_car(), st_plain, 10.0, 3.0)
+    # Tolerances well below the comparison's: the two runs take different steps (their
+    # roads' kinks are listed at different times), so at the default rtol 1e-8 they differ
+    # by up to 7e-8 m/s in a wheel's velocity.
+    a = jaxhump.simulate(_car(), st, 20.0, 3.0, rtol=1e-11, atol=1e-13)
+    b = jaxhump.simulate(_car(), st_plain, 10.0, 3.0, rtol=1e-11, atol=1e-13)
     np.testing.assert_allclose(a.ys, b.ys, atol=1e-9)
 
 
