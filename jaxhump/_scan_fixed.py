@@ -279,13 +279,15 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             t, dt, u_i = xs
             if not options.locate_switches:
                 y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
-                return y_next, (y, k1[1], jnp.zeros(n_lanes, dtype=bool))
+                return y_next, (y, k1[1])
             y_next, k1, k_last = erk_step(coefficients, y, t, dt, u_i, stage_field,
                                           last=True)
             y_next, split = split_at_switches(y, y_next, k1, k_last, t, dt, u_i)
             return y_next, (y, k1[1], split)
 
-        y_new, (y_nodes, acc, splits) = jax.lax.scan(step, y, (t_i, h, u))
+        y_new, (y_nodes, acc, *splits) = jax.lax.scan(step, y, (t_i, h, u))
+        # Every step taken again at a switch counts as one more.
+        n_taken = n_steps + sum(jnp.sum(split, axis=0) for split in splits)
         good = jnp.all(jnp.isfinite(y_new), axis=0)
         recorded = active & good & (k >= m_first) & (k <= last_recorded)
         w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)
@@ -301,7 +303,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         index = k + 1.0 - m_first
         row = jnp.where(active & (index >= 0), index, points.shape[1]).astype(jnp.int32)
         points = points.at[jnp.arange(n_lanes), row].set(y.T, mode="drop")
-        steps = steps + jnp.where(active, n_steps + jnp.sum(splits, axis=0), 0)
+        steps = steps + jnp.where(active, n_taken, 0)
         return y, ok, steps, sumsq, sumsq_y, points
 
     def period_step(carry, j):
