@@ -131,6 +131,7 @@ if TYPE_CHECKING:  # the public names (read by __getattr__ below: add new ones h
     from ._vector_field import Forces as Forces
     from ._vector_field import ModelArgs as ModelArgs
     from ._vector_field import forces as forces
+    from ._vector_field import power_forms as power_forms
     from ._vector_field import vector_field as vector_field
     from ._vehicle import StaticDeflections as StaticDeflections
     from ._vehicle import Vehicle as Vehicle

@@ -446,7 +446,8 @@ def comfort_vs_speed(
                                x_seat=float(seat), dt=float(dt_save), names=names)
         inputs = [v_ms]
     options = options.resolved(
-        span=span, max_humps=road.humps_bound(float(v_ms.max()), vehicle.wheelbase, 0.0, span)
+        span=span, max_humps=road.humps_bound(float(v_ms.max()), vehicle.wheelbase, 0.0, span),
+        vehicle=vehicle,
     )
     out = map_chunked(
         functools.partial(fn, options=options), inputs, chunk_size=chunk, progress=progress,

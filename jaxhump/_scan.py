@@ -381,7 +381,7 @@ def scan_speeds(
     seg = float(np.max(period))
     wheelbase = float(vehicle.wheelbase)
     options = options.resolved(
-        span=seg, adjoint=diffrax.ForwardMode(),
+        span=seg, adjoint=diffrax.ForwardMode(), vehicle=vehicle,
         max_humps=road.humps_bound(float(np.max(v_ms)), wheelbase, 0.0,
                                    seg + wheelbase / float(np.min(v_ms))),
     )

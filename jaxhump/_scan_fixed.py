@@ -188,7 +188,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
 
     def field(t, y, v, road_):  # one speed; states are columns of (8, n) below
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
-                                            smoothing=eps))
+                                            smoothing=eps, power_forms=options.power_forms))
 
     @jax.jit  # traced once for the stages of every step
     def stage_field(t, y, u):

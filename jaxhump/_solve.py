@@ -28,7 +28,14 @@ from jaxtyping import Array, Bool, Float, Int
 from ._road import AbstractRoad
 from ._solvers import default_solver
 from ._validation import KMH_TO_MS, check_int, check_solver_options
-from ._vector_field import ModelArgs, accelerations, deformations, element_forces, vector_field
+from ._vector_field import (
+    ModelArgs,
+    accelerations,
+    deformations,
+    element_forces,
+    power_forms,
+    vector_field,
+)
 from ._vehicle import Vehicle
 
 __all__ = [
@@ -107,6 +114,10 @@ class SolverOptions(eqx.Module):
             protocol, RK4: 0.5 ms 2.1e-9 -> 2.1e-10 m, 0.25 ms 8.6e-10 -> 1.4e-11 m;
             `benchmarks/bench_accuracy.py`) for 1.0-1.7x the time at the same `dt`. False
             (default): the steps ignore the switches.
+        power_forms: how the springs' powers are taken (`jaxhump.power_forms`), set by
+            `resolved(vehicle=...)` from the vehicle's exponents before tracing, so that
+            the integration loop has no `lax.cond` on them; None (default): the program
+            decides by each exponent's value. The results are the same to the bit.
 
     Example:
         >>> import jaxhump
@@ -127,6 +138,7 @@ class SolverOptions(eqx.Module):
     max_humps: int | None = eqx.field(default=None, static=True)
     loop: Literal["diffrax", "scan"] = eqx.field(default="diffrax", static=True)
     locate_switches: bool = eqx.field(default=False, static=True)
+    power_forms: tuple[bool, bool, bool, bool] | None = eqx.field(default=None, static=True)
 
     def __check_init__(self):
         check_solver_options(rtol=self.rtol, atol=self.atol, smoothing=self.smoothing,
@@ -148,6 +160,11 @@ class SolverOptions(eqx.Module):
             raise ValueError(f"jump_times = {self.jump_times!r} is not one of 'road', 'none'")
         if self.loop not in ("diffrax", "scan"):
             raise ValueError(f"loop = {self.loop!r} is not one of 'diffrax', 'scan'")
+        if self.power_forms is not None and not (
+                isinstance(self.power_forms, tuple) and len(self.power_forms) == 4
+                and all(isinstance(f, bool) for f in self.power_forms)):
+            raise TypeError(f"power_forms must be None or 4 booleans (springs f1, f2, r1, "
+                            f"r2), got {self.power_forms!r}")
         if not isinstance(self.locate_switches, bool):
             raise TypeError(f"locate_switches must be True or False, got "
                             f"{self.locate_switches!r}")
@@ -190,7 +207,8 @@ class SolverOptions(eqx.Module):
         return dataclasses.replace(base, **given) if given else base
 
     def resolved(self, *, span: float, max_humps: int,
-                 adjoint: diffrax.AbstractAdjoint | None = None) -> SolverOptions:
+                 adjoint: diffrax.AbstractAdjoint | None = None,
+                 vehicle: Vehicle | None = None) -> SolverOptions:
         """These options with every default made concrete for one solve.
 
         Args:
@@ -198,9 +216,15 @@ class SolverOptions(eqx.Module):
             max_humps: the humps bound to use when `self.max_humps` is None.
             adjoint: the entry point's default adjoint when `self.adjoint` is None
                 (default `RecursiveCheckpointAdjoint`).
+            vehicle: the vehicle (or stacked fleet) every solve with these options
+                integrates: its `power_forms` when `self.power_forms` is None. None:
+                left to the program.
         """
+        forms = self.power_forms
+        if forms is None and vehicle is not None:
+            forms = power_forms(vehicle, self.smoothing)
         return dataclasses.replace(
-            self,
+            self, power_forms=forms,
             solver=default_solver(self.dt) if self.solver is None else self.solver,
             max_steps=default_max_steps(span) if self.max_steps is None else self.max_steps,
             max_humps=int(max_humps) if self.max_humps is None else self.max_humps,
@@ -323,7 +347,8 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     _refuse_located_switches(options, "solve")
     if options.loop == "scan":
         return _solve_scan(vehicle, road, speed_ms, y0, t0, t1, ts, options)
-    args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
+    args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing,
+                     power_forms=options.power_forms)
     if options.dt is None:
         controller = diffrax.PIDController(rtol=options.rtol, atol=options.atol)
         if options.jump_times == "road" and road.has_kinks and options.max_humps > 0:
@@ -534,11 +559,12 @@ class _ScanSteps:
                        jnp.asarray(self.t_end.size), self.complete)
 
 
-def _field_of(vehicle: Vehicle, speed_ms, smoothing: float):
+def _field_of(vehicle: Vehicle, speed_ms, options: SolverOptions):
     """The vector field `field(t, y, u)` with one stage's evaluated road input `u`."""
     def field(t, y, u):
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
-                                            smoothing=smoothing))
+                                            smoothing=options.smoothing,
+                                            power_forms=options.power_forms))
 
     return field
 
@@ -558,7 +584,7 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     stage_inputs, saved_inputs = steps.inputs(road, speed_ms, vehicle.wheelbase)
 
     # Jitted: traced once for every stage and the saved times, not each time.
-    field = jax.jit(_field_of(vehicle, speed_ms, options.smoothing))
+    field = jax.jit(_field_of(vehicle, speed_ms, options))
     ys = steps.march(field, jnp.asarray(y0, dtype=float), stage_inputs)
     dys = jax.vmap(field)(jnp.asarray(steps.t_end), ys, saved_inputs)
     return steps.simulation_result(road, speed_ms, ys, dys)
@@ -634,7 +660,8 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
         return jnp.stack([jnp.stack([D[q] for q in keys]), jnp.stack([Ddot[q] for q in keys])])
 
     def totals(S):  # (4,): front, rear suspension, front, rear tyre, N
-        fr = element_forces(vehicle, dict(zip(keys, S[0])), dict(zip(keys, S[1])), eps)
+        fr = element_forces(vehicle, dict(zip(keys, S[0])), dict(zip(keys, S[1])), eps,
+                            forms=options.power_forms)
         return jnp.stack([fr.suspension("f"), fr.suspension("r"), fr.tyre("f"),
                           fr.tyre("r")])
 

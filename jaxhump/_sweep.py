@@ -324,7 +324,7 @@ def _prepare(job: dict, n_lanes: int, shard: bool):
         rtol=float(st["rtol"]), atol=float(st["atol"]),
         dt=None if st["dt"] is None else float(st["dt"]),
         max_steps=None if st["max_steps"] is None else int(st["max_steps"]),
-    ).resolved(span=span, max_humps=int(job["max_humps"]))
+    ).resolved(span=span, max_humps=int(job["max_humps"]), vehicle=vehicle)
     devices = jax.local_devices()
     mesh = None
     if shard and len(devices) > 1 and n_lanes % len(devices) == 0:

@@ -22,6 +22,7 @@ import functools
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import numpy as np
 from jax.custom_derivatives import SymbolicZero
 from jaxtyping import Array, Float
 
@@ -30,7 +31,7 @@ from ._suspension import damper_force, stop_force, tyre_contact_force
 from ._vehicle import Vehicle
 
 __all__ = ["ModelArgs", "Forces", "forces", "deformations", "element_forces", "accelerations",
-           "vector_field", "STATE_NAMES"]
+           "vector_field", "power_forms", "STATE_NAMES"]
 
 STATE_NAMES = ("x_b", "xdot_b", "theta", "thetadot", "x_f", "xdot_f", "x_r", "xdot_r")
 
@@ -44,12 +45,15 @@ class ModelArgs(eqx.Module):
         speed: forward speed, m/s (SI inside; the public API takes km/h).
         smoothing: smoothing width eps of the spring sign and damper switch (static);
             0 is the exact model.
+        power_forms: how the springs' powers are taken, decided before tracing
+            (`power_forms`, static); None (default): by each exponent's value in the program.
     """
 
     vehicle: Vehicle
     road: AbstractRoad
     speed: Float[Array, ""]
     smoothing: float = eqx.field(default=0.0, static=True)
+    power_forms: tuple[bool, bool, bool, bool] | None = eqx.field(default=None, static=True)
 
 
 class Forces(eqx.Module):
@@ -118,18 +122,25 @@ def _exp_power(a, p, denominator: int):
     return jnp.exp(p * jnp.log(a))
 
 
-@functools.partial(jax.custom_jvp, nondiff_argnums=(2,))
-def _power(a, p, denominator: int):
+@functools.partial(jax.custom_jvp, nondiff_argnums=(2, 3))
+def _power(a, p, denominator: int, root: bool | None = None):
     """`a**p` for `a > 0` and a scalar exponent `p`, chosen by the value of `p`.
 
     The springs' exponents are quarter powers in the seed (1.25 and 1.5) and 1 in the
     real presets: for `p` a multiple of `1/denominator` in [0, 3] the power is taken from
     square roots (`a**1.5 = a sqrt(a)`), which costs about half of `exp(p log a)`, the
-    form for every other `p`. The choice is a `lax.cond` on the value, so a vehicle's
-    forces are the same to the last bit on every path, whether its exponents are known
-    when the program is traced or not; under a `vmap` over exponents both forms are
-    computed and the value picks one.
+    form for every other `p`. With `root` None the choice is a `lax.cond` on the value, so
+    a vehicle's forces are the same to the last bit on every path, whether its exponents
+    are known when the program is traced or not; under a `vmap` over exponents both forms
+    are computed and the value picks one. `root` True or False is the choice made before
+    tracing (`power_forms`): no cond in the program, the same bits. A `root` of True for
+    a `p` that is not such a multiple gives NaN, never a wrong power.
     """
+    if root is True:
+        return jnp.where(_is_multiple(p, denominator), _root_power(a, p, denominator),
+                         jnp.nan)
+    if root is False:
+        return _exp_power(a, p, denominator)
     if jnp.ndim(p) != 0:
         return jnp.where(_is_multiple(p, denominator), _root_power(a, p, denominator),
                          _exp_power(a, p, denominator))
@@ -138,12 +149,12 @@ def _power(a, p, denominator: int):
                         functools.partial(_exp_power, denominator=denominator), a, p)
 
 
-def _power_jvp(denominator, primals, tangents):
+def _power_jvp(denominator, root, primals, tangents):
     # The root form is piecewise constant in p, so the derivative is written out:
     # d(a**p) = a**p (p da / a + log(a) dp), each term only where its tangent is not zero.
     a, p = primals
     da, dp = tangents
-    y = _power(a, p, denominator)
+    y = _power(a, p, denominator, root)
     dy = jnp.zeros_like(y)
     if not isinstance(da, SymbolicZero):
         dy = dy + y * p * da / a
@@ -155,13 +166,47 @@ def _power_jvp(denominator, primals, tangents):
 _power.defjvp(_power_jvp, symbolic_zeros=True)
 
 
-def _spring(k, n, D, eps: float):
+def _spring_power(n, eps: float):
+    # The exponent of the power in `_spring` and the denominator of its root form.
+    return (n, 4) if eps == 0.0 else (0.5 * (n - 1.0), 8)
+
+
+def _spring(k, n, D, eps: float, root: bool | None = None):
     # k sgn(D) |D|**n, with a gradient-safe power at D = 0.
+    p, denominator = _spring_power(n, eps)
     if eps == 0.0:
         absD = jnp.abs(D)
         safe = jnp.where(absD > 0.0, absD, 1.0)
-        return jnp.where(absD > 0.0, k * jnp.sign(D) * _power(safe, n, 4), 0.0)
-    return k * D * _power(D * D + eps * eps, 0.5 * (n - 1.0), 8)
+        return jnp.where(absD > 0.0, k * jnp.sign(D) * _power(safe, p, denominator, root), 0.0)
+    return k * D * _power(D * D + eps * eps, p, denominator, root)
+
+
+#: The springs in the order of `power_forms`.
+_SPRINGS = ("f1", "f2", "r1", "r2")
+
+
+def power_forms(vehicle: Vehicle, smoothing: float = 0.0) -> tuple[bool, ...] | None:
+    """How the springs' powers `|D|**n` are taken, decided from the vehicle's exponents
+    before a program is traced: for the springs `f1, f2, r1, r2`, True where every value
+    of the exponent (one, or a stacked fleet's) is a multiple of a quarter in [0, 3]
+    (square roots; of an eighth for the smoothed model's `(n - 1) / 2`), False where any
+    is not (`exp(n log|D|)`, right for every exponent).
+
+    A program traced with these forms has no `lax.cond` on the exponents inside its
+    integration loops (measured on the seed protocol: 10-20 % of a scan's time) and gives
+    the same bits as one that decides in the program. Returns None where any exponent is
+    traced: the program then decides (`ModelArgs.power_forms`).
+    """
+    forms = []
+    for key in _SPRINGS:
+        n = getattr(vehicle, "n_" + key)
+        if isinstance(n, jax.core.Tracer):
+            return None
+        p, denominator = _spring_power(np.asarray(n, dtype=float), smoothing)
+        scaled = p * denominator
+        forms.append(bool(np.all((scaled == np.round(scaled)) & (scaled >= 0)
+                                 & (scaled <= 3 * denominator))))
+    return tuple(forms)
 
 
 def _damper(c_u, c_d, Ddot, eps: float):
@@ -195,19 +240,17 @@ def deformations(t, y: Float[Array, "8"], args: ModelArgs) -> tuple[dict, dict, 
     return D, Ddot, (x_fd, xd_fd, x_rd, xd_rd)
 
 
-def element_forces(veh: Vehicle, D: dict, Ddot: dict, eps: float, road: tuple = ()) -> Forces:
+def element_forces(veh: Vehicle, D: dict, Ddot: dict, eps: float, road: tuple = (),
+                   forms: tuple[bool, ...] | None = None) -> Forces:
     """The forces of the springs, dampers, stops and tyres at deformations `D` (m) and
     rates `Ddot` (m/s), keys `f1, f2, r1, r2`, as `Forces` (with `road`, the road inputs
-    under the wheels, if given).
+    under the wheels, if given; `forms`: the springs' `power_forms`, if decided).
 
     Every element's force depends on its own key's `D` and `Ddot` only.
     """
-    F_s = {
-        "f1": _spring(veh.k_f1, veh.n_f1, D["f1"], eps),
-        "f2": _spring(veh.k_f2, veh.n_f2, D["f2"], eps),
-        "r1": _spring(veh.k_r1, veh.n_r1, D["r1"], eps),
-        "r2": _spring(veh.k_r2, veh.n_r2, D["r2"], eps),
-    }
+    roots = dict(zip(_SPRINGS, forms if forms is not None else (None,) * 4))
+    F_s = {key: _spring(getattr(veh, "k_" + key), getattr(veh, "n_" + key), D[key], eps,
+                        roots[key]) for key in _SPRINGS}
     F_c = {
         "f1": _damper(veh.c_f1u, veh.c_f1d, Ddot["f1"], eps),
         "f2": _damper(veh.c_f2u, veh.c_f2d, Ddot["f2"], eps),
@@ -242,7 +285,7 @@ def element_forces(veh: Vehicle, D: dict, Ddot: dict, eps: float, road: tuple = 
 def forces(t, y: Float[Array, "8"], args: ModelArgs) -> Forces:
     """Spring and damper deformations and forces at time `t` (s) and state `y` (8,)."""
     D, Ddot, road = deformations(t, y, args)
-    return element_forces(args.vehicle, D, Ddot, args.smoothing, road)
+    return element_forces(args.vehicle, D, Ddot, args.smoothing, road, args.power_forms)
 
 
 def vector_field(t, y: Float[Array, "8"], args: ModelArgs) -> Float[Array, "8"]:

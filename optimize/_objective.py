@@ -98,8 +98,8 @@ class Objective:
         elif not isinstance(options, jaxhump.SolverOptions):
             raise TypeError(f"options must be a jaxhump.SolverOptions, got "
                             f"{type(options).__name__}")
-        self.options = options.resolved(span=problem.window[1], max_humps=0)
         self.fleet = stack_vehicles(problem.vehicles)
+        self.options = options.resolved(span=problem.window[1], max_humps=0, vehicle=self.fleet)
         speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
         self.speeds_ms = jnp.asarray(speeds * jaxhump.KMH_TO_MS)
         self.phases = jnp.arange(problem.n_phases, dtype=float) / problem.n_phases

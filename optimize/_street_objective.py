@@ -46,6 +46,8 @@ speeders, as fast as possible for the buses that ask, few humps), each term repo
 
 from __future__ import annotations
 
+import dataclasses
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -130,6 +132,10 @@ class StreetObjective:
             stacked = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *vehicles)
             self.groups.append((stacked, jnp.asarray(sp), jnp.asarray(taus), jnp.asarray(kk),
                                 jnp.asarray(low)))
+        # One set of spring power forms, right for every group's vehicles.
+        forms = [jaxhump.power_forms(g[0], self.options.smoothing) for g in self.groups]
+        self.options = dataclasses.replace(
+            self.options, power_forms=tuple(all(f[i] for f in forms) for i in range(4)))
         lo, hi = p.box
         self.lo, self.hi = jnp.asarray(lo), jnp.asarray(hi)
         self._eval = jax.jit(self.value)

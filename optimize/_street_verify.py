@@ -162,8 +162,9 @@ def verify_street(problem: StreetProblem, x, *, speeds_kmh=None, step_kmh: float
     metrics = {}
     for name in problem.vehicle_names:
         veh = problem.vehicle(name)
+        veh_options = options.resolved(span=t_end, max_humps=problem.verify_humps, vehicle=veh)
         out = jaxhump.map_chunked(
-            lambda v, veh=veh: fn(x, veh, jnp.asarray(v), options),
+            lambda v, veh=veh, o=veh_options: fn(x, veh, jnp.asarray(v), o),
             [speeds_kmh * jaxhump.KMH_TO_MS], chunk_size=chunk, progress=progress,
             desc=f"{desc}: {name}", unit="speed", name=f"{desc} ({name})",
         )

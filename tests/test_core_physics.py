@@ -308,6 +308,51 @@ def test_springs_power_derivatives_are_those_of_the_power(p):
     np.testing.assert_allclose(second, p * (p - 1.0) * 0.03 ** (p - 2.0), rtol=1e-12)
 
 
+def test_power_forms_decided_before_tracing_give_the_programs_own_choice_to_the_bit():
+    assert jaxhump.power_forms(SEED) == (True, True, True, True)
+    odd = dataclasses.replace(SEED, n_f2=1.4)
+    assert jaxhump.power_forms(odd) == (True, False, True, True)
+    # The smoothed model's power is (n - 1) / 2: an eighth for the seed's quarters.
+    assert jaxhump.power_forms(SEED, 1e-3) == (True, True, True, True)
+    # A stacked fleet: True only where every vehicle's exponent allows the roots.
+    stacked = jax.tree.map(lambda u, w: jnp.stack([u, w]), SEED, odd)
+    assert jaxhump.power_forms(stacked) == (True, False, True, True)
+    # Traced exponents: left to the program.
+    seen = []
+    jax.jit(lambda veh: seen.append(jaxhump.power_forms(veh)) or veh.n_f1)(SEED)
+    assert seen == [None]
+
+    y = jnp.asarray(np.random.default_rng(2).normal(scale=1e-2, size=(16, 8)))
+    t = jnp.linspace(0.0, 0.5, 16)
+
+    @functools.partial(jax.jit, static_argnums=1)
+    def field(veh, forms):
+        args = jaxhump.ModelArgs(veh, ROAD, jnp.asarray(15.0), power_forms=forms)
+        return jax.vmap(lambda t, y: jaxhump.vector_field(t, y, args))(t, y)
+
+    for veh in (SEED, odd):
+        np.testing.assert_array_equal(field(veh, jaxhump.power_forms(veh)), field(veh, None))
+    # Forms that do not fit the exponents give NaN, never a wrong force.
+    assert np.all(np.isnan(np.asarray(field(odd, (True,) * 4))[:, 5]))
+    # The derivative in an exponent is the power's with the forms decided too.
+    def sq(n, forms):
+        veh = dataclasses.replace(SEED, n_f2=n)
+        args = jaxhump.ModelArgs(veh, ROAD, jnp.asarray(15.0), power_forms=forms)
+        return jnp.sum(jaxhump.vector_field(0.2, y[3], args) ** 2)
+    np.testing.assert_array_equal(jax.grad(sq)(jnp.asarray(1.5), (True,) * 4),
+                                  jax.grad(sq)(jnp.asarray(1.5), None))
+
+
+def test_resolved_options_carry_the_vehicles_power_forms():
+    opts = jaxhump.SolverOptions().resolved(span=1.0, max_humps=0)
+    assert opts.power_forms is None
+    odd = dataclasses.replace(SEED, n_r1=0.9)
+    opts = jaxhump.SolverOptions().resolved(span=1.0, max_humps=0, vehicle=odd)
+    assert opts.power_forms == (True, True, False, True)
+    with pytest.raises(TypeError, match="power_forms"):
+        jaxhump.SolverOptions(power_forms=(True, False))
+
+
 # ---------------------------------------------------------------- the road
 def exact_trapezoid(p, h, s1, s2):
     s = s1 + s2

@@ -98,7 +98,9 @@ def _real_kinds(x: float):
     return st.one_of(*kinds)
 
 
-positive = st.floats(min_value=0.0, exclude_min=True, max_value=1e12).flatmap(_real_kinds)
+# No subnormals: a JAX array flushes them to zero (-5e-324 would become a valid 0.0).
+positive = st.floats(min_value=0.0, exclude_min=True, max_value=1e12,
+                     allow_subnormal=False).flatmap(_real_kinds)
 nonnegative = st.floats(min_value=0.0, max_value=1e12).flatmap(_real_kinds)
 finite = st.floats(min_value=-1e12, max_value=1e12).flatmap(_real_kinds)
 
@@ -119,8 +121,8 @@ not_real = st.one_of(
     st.builds(object),
     st.dictionaries(st.text(max_size=2), st.floats(), max_size=1),
 )
-negative = st.floats(max_value=0.0, allow_infinity=False).filter(lambda v: v < 0).flatmap(
-    _real_kinds)
+negative = st.floats(max_value=0.0, allow_infinity=False, allow_subnormal=False).filter(
+    lambda v: v < 0).flatmap(_real_kinds)
 non_positive = st.floats(max_value=0.0, allow_infinity=False).flatmap(_real_kinds)
 
 
