@@ -206,12 +206,13 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     switching_lanes = jax.vmap(switching, in_axes=(0, 1, 0, 0), out_axes=1)
     switching_rates = jax.vmap(switching_rate, in_axes=(0, 1, 1, 0, 0), out_axes=1)
 
-    def split_at_switches(y, y_next, k1, k_last, t, h, u_i):
+    def split_at_switches(y, g0, y_next, k1, k_last, t, h, u_i):
         # Where a suspension damper switches inside the step, take it again as two steps,
         # to the switch and from it (`SolverOptions.locate_switches`). The velocity's rate
-        # at the end is the last stage's (its time is the step's end, c = 1).
+        # at the end is the last stage's (its time is the step's end, c = 1). `g0`: the
+        # velocities at the step's start (the previous step's end). Returns the state and
+        # the velocities at the step's end, and the lanes taken again.
         u_first, u_last = (jax.tree.map(lambda v, i=i: v[i], u_i) for i in (0, -1))
-        g0 = switching_lanes(t, y, speeds_ms, u_first)
         g1 = switching_lanes(t + h, y_next, speeds_ms, u_last)
         crossed = g0 * g1 < 0.0  # (2 dampers, speeds)
         lanes = jnp.any(crossed, axis=0)
@@ -235,21 +236,23 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             first, second = (jax.tree.map(lambda a, i=i: a[i], u_split) for i in (0, 1))
             y_mid, _ = erk_step(coefficients, y_, t_, tau, first, lanes_field, k1=k1_)
             y_split, _ = erk_step(coefficients, y_mid, t_ + tau, h_ - tau, second, lanes_field)
-            return y_split
+            g_split = switching_lanes(t_ + h_, y_split, v_, ul_)
+            return jnp.concatenate([y_split, g_split])
+
+        y_g = jnp.concatenate([y_next, g1])  # (8 + 2, speeds): the state and velocities
 
         def split_some(_):
             lane = jnp.nonzero(lanes, size=_SPLIT_LANES, fill_value=0)[0]
             used = jnp.arange(_SPLIT_LANES) < jnp.sum(lanes)
-            y_split = split(lane)
-            return y_next.at[:, jnp.where(used, lane, n_lanes)].set(y_split, mode="drop")
+            return y_g.at[:, jnp.where(used, lane, n_lanes)].set(split(lane), mode="drop")
 
         def split_all(_):
-            return jnp.where(lanes[None, :], split(jnp.arange(n_lanes)), y_next)
+            return jnp.where(lanes[None, :], split(jnp.arange(n_lanes)), y_g)
 
         count = jnp.sum(lanes)
         branch = jnp.where(count == 0, 0, jnp.where(count <= _SPLIT_LANES, 1, 2))
-        y_new = jax.lax.switch(branch, (lambda _: y_next, split_some, split_all), None)
-        return y_new, lanes
+        y_g = jax.lax.switch(branch, (lambda _: y_g, split_some, split_all), None)
+        return y_g[:-2], y_g[-2:], lanes
 
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)
@@ -277,15 +280,24 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
 
         def step(y, xs):
             t, dt, u_i = xs
-            if not options.locate_switches:
-                y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
-                return y_next, (y, k1[1])
+            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
+            return y_next, (y, k1[1])
+
+        def located_step(carry, xs):
+            # The dampers' velocities at a step's end are carried to the next step's start.
+            y, g = carry
+            t, dt, u_i = xs
             y_next, k1, k_last = erk_step(coefficients, y, t, dt, u_i, stage_field,
                                           last=True)
-            y_next, split = split_at_switches(y, y_next, k1, k_last, t, dt, u_i)
-            return y_next, (y, k1[1], split)
+            y_next, g_next, split = split_at_switches(y, g, y_next, k1, k_last, t, dt, u_i)
+            return (y_next, g_next), (y, k1[1], split)
 
-        y_new, (y_nodes, acc, *splits) = jax.lax.scan(step, y, (t_i, h, u))
+        if options.locate_switches:
+            g = switching_lanes(t_i[0], y, speeds_ms, jax.tree.map(lambda v: v[0, 0], u))
+            (y_new, _), (y_nodes, acc, *splits) = jax.lax.scan(located_step, (y, g),
+                                                              (t_i, h, u))
+        else:
+            y_new, (y_nodes, acc, *splits) = jax.lax.scan(step, y, (t_i, h, u))
         # Every step taken again at a switch counts as one more.
         n_taken = n_steps + sum(jnp.sum(split, axis=0) for split in splits)
         good = jnp.all(jnp.isfinite(y_new), axis=0)
