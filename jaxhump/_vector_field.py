@@ -90,10 +90,10 @@ class Forces(eqx.Module):
         return self.F_s[key] + self.F_c[key]
 
 
-def _is_multiple(p, denominator: int):
-    # p is one of 0, 1/denominator, ..., 3 (scalar bool).
+def _is_multiple(p, denominator: int, xp=jnp):
+    # p is one of 0, 1/denominator, ..., 3 (elementwise; `xp` NumPy for concrete values).
     scaled = p * denominator
-    return (scaled == jnp.round(scaled)) & (scaled >= 0) & (scaled <= 3 * denominator)
+    return (scaled == xp.round(scaled)) & (scaled >= 0) & (scaled <= 3 * denominator)
 
 
 def _root_power(a, p, denominator: int):
@@ -193,7 +193,7 @@ def power_forms(vehicle: Vehicle, smoothing: float = 0.0) -> tuple[bool, ...] | 
     is not (`exp(n log|D|)`, right for every exponent).
 
     A program traced with these forms has no `lax.cond` on the exponents inside its
-    integration loops (measured on the seed protocol: 10-20 % of a scan's time) and gives
+    integration loops (measured on the seed protocol: up to 20 % of a scan's time) and gives
     the same bits as one that decides in the program. Returns None where any exponent is
     traced: the program then decides (`ModelArgs.power_forms`).
     """
@@ -203,9 +203,7 @@ def power_forms(vehicle: Vehicle, smoothing: float = 0.0) -> tuple[bool, ...] | 
         if isinstance(n, jax.core.Tracer):
             return None
         p, denominator = _spring_power(np.asarray(n, dtype=float), smoothing)
-        scaled = p * denominator
-        forms.append(bool(np.all((scaled == np.round(scaled)) & (scaled >= 0)
-                                 & (scaled <= 3 * denominator))))
+        forms.append(bool(np.all(_is_multiple(p, denominator, np))))
     return tuple(forms)
 
 

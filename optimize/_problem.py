@@ -318,3 +318,11 @@ def stack_vehicles(vehicles) -> jaxhump.Vehicle:
     """The fleet as one `Vehicle` whose fields have a leading axis (for vmap)."""
     return jax.tree.map(lambda *leaves: jnp.stack(leaves), *vehicles)
 
+
+def fleet_power_forms(vehicles, smoothing: float = 0.0) -> tuple[bool, ...]:
+    """One set of `jaxhump.power_forms` right for every vehicle of `vehicles` (concrete):
+    the square roots for a spring only where every vehicle's exponent allows them, so that
+    the fleet's solves share one compiled program."""
+    forms = [jaxhump.power_forms(v, smoothing) for v in vehicles]
+    return tuple(all(f[i] for f in forms) for i in range(4))
+

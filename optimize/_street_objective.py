@@ -55,6 +55,7 @@ import numpy as np
 import jaxhump
 
 from ._failures import check_finite_derivatives, check_solved
+from ._problem import fleet_power_forms
 from ._street import G, StreetProblem
 
 __all__ = ["StreetObjective"]
@@ -132,10 +133,8 @@ class StreetObjective:
             stacked = jax.tree.map(lambda *a: jnp.stack([jnp.asarray(v) for v in a]), *vehicles)
             self.groups.append((stacked, jnp.asarray(sp), jnp.asarray(taus), jnp.asarray(kk),
                                 jnp.asarray(low)))
-        # One set of spring power forms, right for every group's vehicles.
-        forms = [jaxhump.power_forms(g[0], self.options.smoothing) for g in self.groups]
-        self.options = dataclasses.replace(
-            self.options, power_forms=tuple(all(f[i] for f in forms) for i in range(4)))
+        self.options = dataclasses.replace(self.options, power_forms=fleet_power_forms(
+            [g[0] for g in self.groups], self.options.smoothing))
         lo, hi = p.box
         self.lo, self.hi = jnp.asarray(lo), jnp.asarray(hi)
         self._eval = jax.jit(self.value)

@@ -21,6 +21,7 @@ import numpy as np
 
 import jaxhump
 
+from ._problem import fleet_power_forms
 from ._street import G, StreetProblem
 
 __all__ = ["StreetVerification", "record_length", "verify_street", "verification_speeds"]
@@ -157,14 +158,16 @@ def verify_street(problem: StreetProblem, x, *, speeds_kmh=None, step_kmh: float
         record_s = need
     jaxhump.check_real("record_s", record_s, lo=need, unit="s")
     t_end = float(np.ceil(record_s / dt_save) * dt_save)
-    options = options.resolved(span=t_end, max_humps=problem.verify_humps)
+    # One program for the fleet: the springs' power forms right for every vehicle.
+    options = dataclasses.replace(options.resolved(span=t_end, max_humps=problem.verify_humps),
+                                  power_forms=options.power_forms or fleet_power_forms(
+                                      [problem.vehicle(n) for n in problem.vehicle_names]))
     fn, _ = _scan_fn(problem, t_end, float(dt_save))
     metrics = {}
     for name in problem.vehicle_names:
         veh = problem.vehicle(name)
-        veh_options = options.resolved(span=t_end, max_humps=problem.verify_humps, vehicle=veh)
         out = jaxhump.map_chunked(
-            lambda v, veh=veh, o=veh_options: fn(x, veh, jnp.asarray(v), o),
+            lambda v, veh=veh: fn(x, veh, jnp.asarray(v), options),
             [speeds_kmh * jaxhump.KMH_TO_MS], chunk_size=chunk, progress=progress,
             desc=f"{desc}: {name}", unit="speed", name=f"{desc} ({name})",
         )
