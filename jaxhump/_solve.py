@@ -117,7 +117,9 @@ class SolverOptions(eqx.Module):
         power_forms: how the springs' powers are taken (`jaxhump.power_forms`), set by
             `resolved(vehicle=...)` from the vehicle's exponents before tracing, so that
             the integration loop has no `lax.cond` on them; None (default): the program
-            decides by each exponent's value. The results are the same to the bit.
+            decides by each exponent's value. The powers are the same to the bit; a
+            batched (vmapped) solve's results were too, an unbatched one's fused code may
+            differ in the last bits.
 
     Example:
         >>> import jaxhump

@@ -325,4 +325,3 @@ def fleet_power_forms(vehicles, smoothing: float = 0.0) -> tuple[bool, ...]:
     the fleet's solves share one compiled program."""
     forms = [jaxhump.power_forms(v, smoothing) for v in vehicles]
     return tuple(all(f[i] for f in forms) for i in range(4))
-
