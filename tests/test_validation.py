@@ -98,7 +98,8 @@ def _real_kinds(x: float):
     return st.one_of(*kinds)
 
 
-# No subnormals: a JAX array flushes them to zero (-5e-324 would become a valid 0.0).
+# No subnormals: a draw for HumpRoad.h shown as 0.0 was once accepted; a subnormal
+# negative given directly is refused, and the cause was not found.
 positive = st.floats(min_value=0.0, exclude_min=True, max_value=1e12,
                      allow_subnormal=False).flatmap(_real_kinds)
 nonnegative = st.floats(min_value=0.0, max_value=1e12).flatmap(_real_kinds)
