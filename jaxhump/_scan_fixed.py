@@ -190,9 +190,11 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
                                             smoothing=eps, power_forms=options.power_forms))
 
+    lanes_field = jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)  # (t, y, speeds, u)
+
     @jax.jit  # traced once for the stages of every step
     def stage_field(t, y, u):
-        return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, speeds_ms, u)
+        return lanes_field(t, y, speeds_ms, u)
 
     def switching(t, y, v, road_):  # one speed
         # The suspension dampers' relative velocities, m/s: where they change sign, the
@@ -230,12 +232,13 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             # The road input at the stages of both steps, in one evaluation.
             u_split = road_input(jnp.stack([t_, t_ + tau]), jnp.stack([tau, h_ - tau]), v_)
 
-            def lanes_field(t, y, u):
-                return jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)(t, y, v_, u)
+            def gathered_field(t, y, u):
+                return lanes_field(t, y, v_, u)
 
             first, second = (jax.tree.map(lambda a, i=i: a[i], u_split) for i in (0, 1))
-            y_mid, _ = erk_step(coefficients, y_, t_, tau, first, lanes_field, k1=k1_)
-            y_split, _ = erk_step(coefficients, y_mid, t_ + tau, h_ - tau, second, lanes_field)
+            y_mid, _ = erk_step(coefficients, y_, t_, tau, first, gathered_field, k1=k1_)
+            y_split, _ = erk_step(coefficients, y_mid, t_ + tau, h_ - tau, second,
+                                  gathered_field)
             g_split = switching_lanes(t_ + h_, y_split, v_, ul_)
             return jnp.concatenate([y_split, g_split])
 
@@ -294,12 +297,13 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
 
         if options.locate_switches:
             g = switching_lanes(t_i[0], y, speeds_ms, jax.tree.map(lambda v: v[0, 0], u))
-            (y_new, _), (y_nodes, acc, *splits) = jax.lax.scan(located_step, (y, g),
-                                                              (t_i, h, u))
+            (y_new, _), (y_nodes, acc, split) = jax.lax.scan(located_step, (y, g),
+                                                            (t_i, h, u))
+            # Every step taken again at a switch counts as one more.
+            n_taken = n_steps + jnp.sum(split, axis=0)
         else:
-            y_new, (y_nodes, acc, *splits) = jax.lax.scan(step, y, (t_i, h, u))
-        # Every step taken again at a switch counts as one more.
-        n_taken = n_steps + sum(jnp.sum(split, axis=0) for split in splits)
+            y_new, (y_nodes, acc) = jax.lax.scan(step, y, (t_i, h, u))
+            n_taken = n_steps
         good = jnp.all(jnp.isfinite(y_new), axis=0)
         recorded = active & good & (k >= m_first) & (k <= last_recorded)
         w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)

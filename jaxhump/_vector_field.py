@@ -28,6 +28,7 @@ from jaxtyping import Array, Float
 
 from ._road import AbstractRoad
 from ._suspension import damper_force, stop_force, tyre_contact_force
+from ._validation import is_traced
 from ._vehicle import Vehicle
 
 __all__ = ["ModelArgs", "Forces", "forces", "deformations", "element_forces", "accelerations",
@@ -199,11 +200,11 @@ def power_forms(vehicle: Vehicle, smoothing: float = 0.0) -> tuple[bool, ...] | 
     Returns None where any exponent is traced: the program then decides
     (`ModelArgs.power_forms`).
     """
+    exponents = [getattr(vehicle, "n_" + key) for key in _SPRINGS]
+    if is_traced(*exponents):
+        return None
     forms = []
-    for key in _SPRINGS:
-        n = getattr(vehicle, "n_" + key)
-        if isinstance(n, jax.core.Tracer):
-            return None
+    for n in exponents:
         p, denominator = _spring_power(np.asarray(n, dtype=float), smoothing)
         forms.append(bool(np.all(_is_multiple(p, denominator, np))))
     return tuple(forms)
