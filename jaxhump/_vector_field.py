@@ -28,6 +28,7 @@ from jaxtyping import Array, Float
 
 from ._road import AbstractRoad
 from ._suspension import damper_force, stop_force, tyre_contact_force
+from ._trig import computed_once, sincos
 from ._validation import is_traced
 from ._vehicle import Vehicle
 
@@ -225,7 +226,9 @@ def deformations(t, y: Float[Array, "8"], args: ModelArgs) -> tuple[dict, dict, 
     x_b, xd_b, th, thd, x_f, xd_f, x_r, xd_r = (y[..., i] for i in range(8))
     ds = veh.static_deflections()
     x_fd, xd_fd, x_rd, xd_rd = road.wheel_inputs(t, v, veh.wheelbase)
-    sin_th, cos_th = jnp.sin(th), jnp.cos(th)
+    # Vectorised sine and cosine (XLA's float64 ones are a libm call per element), stored
+    # once for the four deformations that use them.
+    sin_th, cos_th = computed_once(sincos(th))
     D = {
         "f1": x_f - ds.f1 - x_fd,
         "f2": x_b - ds.f2 - x_f - veh.l_f * sin_th,
@@ -301,8 +304,11 @@ def vector_field(t, y: Float[Array, "8"], args: ModelArgs) -> Float[Array, "8"]:
         dy/dt, shape (8,).
     """
     fr = forces(t, y, args)
-    return accelerations(args.vehicle, y, fr.suspension("f"), fr.suspension("r"),
-                         fr.tyre("f"), fr.tyre("r"))
+    # Each total force enters several rows of dy/dt: stored once, not evaluated per row
+    # (`computed_once`; the same values to the bit).
+    totals = computed_once((fr.suspension("f"), fr.suspension("r"), fr.tyre("f"),
+                            fr.tyre("r")))
+    return accelerations(args.vehicle, y, *totals)
 
 
 def accelerations(veh: Vehicle, y: Float[Array, "8"], front, rear, tire_f,
@@ -310,7 +316,7 @@ def accelerations(veh: Vehicle, y: Float[Array, "8"], front, rear, tire_f,
     """dy/dt (8,) at state `y` (8,) from the total forces (N) of the front and rear
     suspensions and tyres (`Forces.suspension`, `Forces.tyre`)."""
     acc_b = -(front + rear) / veh.m_b - veh.g
-    acc_th = jnp.cos(y[..., 2]) / veh.J * (front * veh.l_f - rear * veh.l_r)
+    acc_th = computed_once(sincos(y[..., 2]))[1] / veh.J * (front * veh.l_f - rear * veh.l_r)
     acc_f = (front - tire_f) / veh.m_f - veh.g
     acc_r = (rear - tire_r) / veh.m_r - veh.g
     return jnp.stack(

@@ -34,7 +34,10 @@ def test_default_vehicle_trajectories_are_pinned_bit_for_bit():
     # powers came to be taken from square roots (closer to the exact power): each time the
     # RK4 run moved by 2e-16 m (3e-16 m the second time) and the adaptive runs by up to
     # 1.3e-7 m (1.1e-7 m), inside their tolerance (the step controller's choices follow the
-    # last bits).
+    # last bits). Computed again when the pitch angle's sine and cosine came from
+    # `jaxhump._trig.sincos` (within 1.5 ulp of libm's): the runs from equilibrium, RK4 and
+    # adaptive, kept every bit; the seed's start moved by 7.2e-9 (in a rate; 8e-14 m in
+    # x_b) and the smoothed run by 4.7e-8 (1.6e-10 m in x_b).
     ref = np.load(DATA / "seed_trajectories.npz")
     veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
     runs = {
