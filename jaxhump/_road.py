@@ -21,6 +21,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ._trig import computed_once, sincos
 from ._validation import check_real, is_traced, to_real, to_static_real
 
 __all__ = ["AbstractRoad", "HumpRoad"]
@@ -322,8 +323,9 @@ class HumpRoad(AbstractRoad):
         if self.n_humps is not None:
             e_end, de_end = _step(p - self.zone_length(), w)
             env, denv = env * (1.0 - e_end), denv * (1.0 - e_end) - env * de_end
-        sine = self.A * jnp.sin(phase * p)
-        dsine = self.A * phase * jnp.cos(phase * p)
+        sin_p, cos_p = computed_once(sincos(phase * p))  # vectorised, stored once
+        sine = self.A * sin_p
+        dsine = self.A * phase * cos_p
         return trap + env * sine, dtrap + env * dsine + denv * sine
 
     def wheel_positions(self, t, speed, wheelbase):

@@ -37,7 +37,9 @@ def test_default_vehicle_trajectories_are_pinned_bit_for_bit():
     # last bits). Computed again when the pitch angle's sine and cosine came from
     # `jaxhump._trig.sincos` (within 1.5 ulp of libm's): the runs from equilibrium, RK4 and
     # adaptive, kept every bit; the seed's start moved by 7.2e-9 (in a rate; 8e-14 m in
-    # x_b) and the smoothed run by 4.7e-8 (1.6e-10 m in x_b).
+    # x_b) and the smoothed run by 4.7e-8 (1.6e-10 m in x_b). And again when the road's
+    # roughness sine did too: the RK4 run by 6e-17, the adaptive ones by up to 7.0e-8
+    # (5.9e-10 m in x_b).
     ref = np.load(DATA / "seed_trajectories.npz")
     veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
     runs = {
