@@ -93,11 +93,25 @@ def _road(pos, pos_branch, h, s1, s2, A, sigma):
 
 
 @numba.njit(inline="always")
+def _power(a, n):
+    # a**n for a > 0: from square roots for the exponents of the seed (1.25, 1.5) and of
+    # the presets (1), as a user who knows them writes it (libm's pow costs about as much
+    # as the rest of the right-hand side); pow for any other.
+    if n == 1.0:
+        return a
+    if n == 1.5:
+        return a * math.sqrt(a)
+    if n == 1.25:
+        return a * math.sqrt(math.sqrt(a))
+    return a**n
+
+
+@numba.njit(inline="always")
 def _spring(k, n, d):
     if d > 0.0:
-        return k * d**n
+        return k * _power(d, n)
     if d < 0.0:
-        return -k * (-d) ** n
+        return -k * _power(-d, n)
     return 0.0
 
 

@@ -8,7 +8,9 @@ Two protocols, all methods in one run:
   transient then a window: the motion has had four heave time constants to settle).
 
 Methods (the peers' right-hand side is written from the seed's equations in `_peers.py`, not
-from jaxhump's code, and checked against `jaxhump.vector_field` at the start):
+from jaxhump's code, and checked against `jaxhump.vector_field` at the start; it takes the
+springs' `|D|**n` from square roots for the seed's exponents 1.25 and 1.5, as a user who
+knows them would, not from libm's `pow`, which made each peer 1.4-1.7x slower):
 
 - jaxhump `scan_speeds` (Dopri8, the step controller told the corners), several rtol, and
   its fixed-step path (`SolverOptions(loop="scan", dt=...)`: RK4 on a grid of steps laid on
