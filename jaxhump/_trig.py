@@ -9,11 +9,11 @@ field were about 40 % of a fixed RK4 step's time on the seed protocol.
 angle reduced by `pi/2` in three parts of 33 bits and their tails (Cody and Waite,
 151 bits of `pi/2`, exact for `|x| < 2**20 pi/2`), then the kernels' minimax polynomials
 on `[-pi/4, pi/4]`, with the reduction's tail carried into them. The branches of fdlibm
-are all taken and selected, so every lane runs the same operations. Within 1 ulp of the
-correctly rounded values for `|x| < 2**20 pi/2` (about 1.6e6 rad, 260000 turns; the tests
-compare with NumPy's libm); beyond that the reduction loses bits and the error grows
-with `|x|`. A pitch angle that large is a vehicle that has rolled over many times: its
-result is wrong whatever its sine.
+are all taken and selected, so every lane runs the same operations. Within 1.5 ulp of the
+correctly rounded values for `|x| < 2**20 pi/2` (about 1.6e6 rad, 260000 turns; within 1
+ulp for `|x| <= pi/4`; the tests compare with NumPy's long-double libm); beyond that the
+reduction loses bits and the error grows with `|x|`. A pitch angle that large is a vehicle
+that has rolled over many times: its result is wrong whatever its sine.
 """
 
 from __future__ import annotations
@@ -24,9 +24,9 @@ import jax.numpy as jnp
 __all__ = ["computed_once", "sincos"]
 
 _INV_PIO2 = 6.36619772367581382433e-01  # 2 / pi
-# pi/2 in three parts of 33 bits (each times an integer below 2**20 is exact) and tails.
+# pi/2 in three parts of 33 bits (each times an integer below 2**20 is exact) and the tails
+# after the second and third (fdlibm's first-round tail is replaced by the second round's).
 _PIO2_1 = 1.57079632673412561417e00
-_PIO2_1T = 6.07710050650619224932e-11
 _PIO2_2 = 6.07710050630396597660e-11
 _PIO2_2T = 2.02226624879595063154e-21
 _PIO2_3 = 2.02226624871116645580e-21
@@ -52,7 +52,6 @@ def _reduce(x):
     # its second and third rounds always taken).
     fn = jnp.round(x * _INV_PIO2)
     r = x - fn * _PIO2_1
-    w = fn * _PIO2_1T
     for part, tail in ((_PIO2_2, _PIO2_2T), (_PIO2_3, _PIO2_3T)):
         t = r
         w = fn * part
@@ -86,7 +85,7 @@ def _kernel_cos(x, y):
 def sincos(x):
     """`(sin(x), cos(x))` of an angle `x` (rad, any shape, float64), elementwise.
 
-    Within 1 ulp of the correctly rounded values for `|x| < 2**20 pi/2`; NaN for a NaN or
+    Within 1.5 ulp of the correctly rounded values for `|x| < 2**20 pi/2`; NaN for a NaN or
     infinite `x`. Differentiable: `d sin = cos dx`, `d cos = -sin dx`.
     """
     fn, y0, y1 = _reduce(x)
