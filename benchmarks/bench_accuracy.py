@@ -33,8 +33,9 @@ process (cache filled by the cold one) and the steady-state call are measured in
 for the seed protocol at rtol 1e-8.
 
 Run: `python benchmarks/bench_accuracy.py` (about 20 min on a 2-core CPU) or `--quick` (a
-smoke run of a minute or two). Writes `benchmarks/out/accuracy.json` and
-`benchmarks/out/accuracy_pareto.png`.
+smoke run of a minute or two). Each run is timed once after its compilation; `--repeats N`
+times each jaxhump, CyRK and numba run N times and keeps the fastest (SciPy's run once).
+Writes `benchmarks/out/accuracy.json` and `benchmarks/out/accuracy_pareto.png`.
 """
 
 from __future__ import annotations
@@ -95,6 +96,19 @@ class Clock:
 
     def read(self) -> tuple[float, float]:
         return time.perf_counter() - self.wall, time.process_time() - self.cpu
+
+
+def best_of(repeats: int, call):
+    """`call()` `repeats` times: `((wall, cpu), result)` of the run with the least wall time
+    (the same for every method, jaxhump and peers alike)."""
+    best = None
+    for _ in range(max(1, repeats)):
+        t = Clock()
+        result = call()
+        times = t.read()
+        if best is None or times[0] < best[0][0]:
+            best = (times, result)
+    return best
 
 
 class CompileTimer:
@@ -196,18 +210,17 @@ def cache_child(mode: str, quick: bool, rtol: float) -> None:
     print("CACHE_RESULT " + json.dumps(out))
 
 
-def devices_child(name: str, quick: bool, dt: float, located: bool) -> None:
+def devices_child(name: str, quick: bool, dt: float, located: bool, repeats: int) -> None:
     """Run in a subprocess with two host devices: the fixed-step scan split over both CPU
-    cores (warm-up call, then the timed one); prints its times and the reference speeds'
-    Poincare points."""
+    cores (warm-up call, then the timed ones, best of `repeats`); prints its times and the
+    reference speeds' Poincare points."""
     import jax
 
     proto = protocols(quick)[name]
     speeds = proto["speeds"]
     jaxhump_scan(speeds, proto, None, dt=dt, located=located)
-    t = Clock()
-    ds = jaxhump_scan(speeds, proto, None, dt=dt, located=located)
-    wall, cpu = t.read()
+    (wall, cpu), ds = best_of(repeats, lambda: jaxhump_scan(speeds, proto, None, dt=dt,
+                                                            located=located))
     sub = ref_subset(speeds.size, proto["n_ref"])
     pts = jaxhump_points(ds)
     print("DEVICES_RESULT " + json.dumps({
@@ -224,9 +237,11 @@ def run_child(args: list[str], env: dict, tag: str, quick: bool) -> dict:
     return json.loads(line.removeprefix(tag + " "))
 
 
-def two_devices(name: str, quick: bool, dt: float, located: bool = False) -> dict:
+def two_devices(name: str, quick: bool, dt: float, located: bool = False,
+                repeats: int = 1) -> dict:
     env = dict(os.environ, XLA_FLAGS="--xla_force_host_platform_device_count=2")
-    args = ["--devices-child", name, "--dt-child", str(dt)] + (["--located-child"] * located)
+    args = (["--devices-child", name, "--dt-child", str(dt), "--repeats", str(repeats)]
+            + (["--located-child"] * located))
     return run_child(args, env, "DEVICES_RESULT", quick)
 
 
@@ -282,9 +297,8 @@ def run_protocol(name, proto, opts, timer, rows):
     # CyRK: compile its numba driver once (tiny run), then time each tolerance.
     _peers.cyrk_scan(params[:1], y0, 0.2, 0.1, 1e-6)
     for rtol in opts.cyrk_rtols:
-        t = Clock()
-        pts, steps, ok = _peers.cyrk_scan(params, y0, t_end, t_first, rtol)
-        t_run = t.read()
+        t_run, (pts, steps, ok) = best_of(
+            opts.repeats, lambda rtol=rtol: _peers.cyrk_scan(params, y0, t_end, t_first, rtol))
         if not ok:
             print(f"  CyRK DOP853 rtol {rtol:g}: a piece failed")
         add("CyRK DOP853", f"rtol {rtol:g}", t_run, [pts[i] for i in sub],
@@ -292,9 +306,9 @@ def run_protocol(name, proto, opts, timer, rows):
 
     _peers.rk4_scan(params[:1], y0, 0.2, 0.1, 8)
     for n_per in opts.rk4_steps:
-        t = Clock()
-        pts = _peers.rk4_scan(params, y0, t_end, t_first, n_per)
-        add("numba RK4", f"N = {n_per}", t.read(), [pts[i] for i in sub])
+        t_run, pts = best_of(opts.repeats,
+                             lambda n_per=n_per: _peers.rk4_scan(params, y0, t_end, t_first, n_per))
+        add("numba RK4", f"N = {n_per}", t_run, [pts[i] for i in sub])
 
     runs = [("jaxhump scan_speeds", f"rtol {r:g}", dict(rtol=r))
             for r in (opts.jax_rtols if name == "seed" else opts.jax_rtols[:2])]
@@ -309,9 +323,7 @@ def run_protocol(name, proto, opts, timer, rows):
             t_warm = time.perf_counter() - t
         compile_s = timer.total
         with timer:
-            t = Clock()
-            ds = jaxhump_scan(speeds, proto, **kw)
-            t_run = t.read()
+            t_run, ds = best_of(opts.repeats, lambda kw=kw: jaxhump_scan(speeds, proto, **kw))
         if timer.count:
             print(f"  (jaxhump {setting}: {timer.count} compilation(s) in the timed call)")
         pts = jaxhump_points(ds)
@@ -321,7 +333,7 @@ def run_protocol(name, proto, opts, timer, rows):
 
     for located, dts in ((False, opts.jax_dts_devices), (True, opts.jax_dts_located_devices)):
         for dt in dts:
-            res = two_devices(name, opts.quick, dt, located)
+            res = two_devices(name, opts.quick, dt, located, opts.repeats)
             method = "jaxhump located, 2 cores" if located else "jaxhump fixed, 2 cores"
             add(method, f"dt {dt:g}", (res["time_s"], res["cpu_s"]),
                 [np.asarray(p) for p in res["points"]],
@@ -422,6 +434,9 @@ def main() -> None:
     ap.add_argument("--skip-cache", action="store_true", help="no cold/warm subprocesses")
     ap.add_argument("--protocols", default="seed,settled", help="comma-separated subset")
     ap.add_argument("--out", default=str(HERE / "out"))
+    ap.add_argument("--repeats", type=int, default=1,
+                    help="time each jaxhump, CyRK and numba run this many times and keep "
+                         "the fastest (SciPy's runs once)")
     ap.add_argument("--cache-child", choices=("cold", "warm"), help=argparse.SUPPRESS)
     ap.add_argument("--rtol-cache", type=float, default=1e-8, help=argparse.SUPPRESS)
     ap.add_argument("--jax-rtols", type=float, nargs="+", help="jaxhump adaptive rtols")
@@ -437,7 +452,8 @@ def main() -> None:
     ap.add_argument("--dt-child", type=float, help=argparse.SUPPRESS)
     opts = ap.parse_args()
     if opts.devices_child:
-        devices_child(opts.devices_child, opts.quick, opts.dt_child, opts.located_child)
+        devices_child(opts.devices_child, opts.quick, opts.dt_child, opts.located_child,
+                      opts.repeats)
         return
     if opts.cache_child:
         cache_child(opts.cache_child, opts.quick, opts.rtol_cache)
@@ -475,7 +491,8 @@ def main() -> None:
 
     def save():
         (out / "accuracy.json").write_text(json.dumps({"rows": rows, "info": info,
-                                                       "quick": opts.quick}, indent=1))
+                                                       "quick": opts.quick,
+                                                       "repeats": opts.repeats}, indent=1))
         plot(rows, out / "accuracy_pareto.png")
 
     protos = protocols(opts.quick)
