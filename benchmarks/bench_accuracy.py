@@ -102,7 +102,7 @@ def best_of(repeats: int, call):
     """`call()` `repeats` times: `((wall, cpu), result)` of the run with the least wall time
     (the same for every method, jaxhump and peers alike)."""
     best = None
-    for _ in range(max(1, repeats)):
+    for _ in range(repeats):
         t = Clock()
         result = call()
         times = t.read()
@@ -451,6 +451,8 @@ def main() -> None:
     ap.add_argument("--located-child", action="store_true", help=argparse.SUPPRESS)
     ap.add_argument("--dt-child", type=float, help=argparse.SUPPRESS)
     opts = ap.parse_args()
+    if opts.repeats < 1:
+        ap.error(f"--repeats must be at least 1, got {opts.repeats}")
     if opts.devices_child:
         devices_child(opts.devices_child, opts.quick, opts.dt_child, opts.located_child,
                       opts.repeats)
