@@ -135,7 +135,7 @@ class CompileTimer:
         self.active = False
 
 
-def jaxhump_scan(speeds, proto, rtol, chunk_size=64, dt=None, located=False):
+def jaxhump_scan(speeds, proto, rtol, chunk_size=None, dt=None, located=False):
     """The adaptive scan at `rtol`, or with `dt` the fixed-step one (RK4 on the corners;
     `located`: with the dampers' switches located inside the steps)."""
     import jaxhump

@@ -63,6 +63,9 @@ from ._vehicle import Vehicle
 
 __all__ = ["load_scan", "save_scan", "scan_params", "scan_speeds"]
 
+#: Speeds of a chunk by default (`scan_speeds`), per local device on the fixed-step path.
+_CHUNK = 64
+
 
 class _Protocol(eqx.Module):
     """Static shape of a scan: the same for every chunk, so it compiles once.
@@ -241,7 +244,8 @@ def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
     check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
     check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
     check_int("samples_per_period", samples_per_period, 1)
-    check_int("chunk_size", chunk_size, 1)
+    if chunk_size is not None:
+        check_int("chunk_size", chunk_size, 1)
     if n_points is not None:
         check_int("n_points", n_points, 2)
     if on_failure not in ("raise", "nan"):
@@ -277,7 +281,7 @@ def scan_speeds(
     x0="equilibrium",
     n_points: int | None = None,
     samples_per_period: int = 32,
-    chunk_size: int = 64,
+    chunk_size: int | None = None,
     options: SolverOptions | None = None,
     solver: diffrax.AbstractSolver | None = None,
     rtol: float | None = None,
@@ -309,7 +313,9 @@ def scan_speeds(
         n_points: at most this many Poincare points per speed (default: all in the window).
         samples_per_period: body-acceleration samples per hump period for the RMS (uniform
             over whole periods, so harmonics below half this count are exact).
-        chunk_size: speeds integrated together by one vmapped call.
+        chunk_size: speeds integrated together by one vmapped call. None (default): 64,
+            and on the fixed-step path 64 per local device (`device_mesh`; on the seed
+            protocol with two CPU devices, 0.88-0.94x the time of 64 split in two).
         options: `jaxhump.SolverOptions` (default Dopri8, rtol 1e-8, atol 1e-10, told the
             trapezoid's corners). Its `max_steps` is the limit per segment (one hump
             period), by default from the segment's length; its default adjoint here is
@@ -399,6 +405,8 @@ def scan_speeds(
 
         mesh = device_mesh()
         multiple = 1 if mesh is None else mesh.size
+        if chunk_size is None:
+            chunk_size = _CHUNK * multiple
 
         def chunk(*a):
             points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, steady,
@@ -423,6 +431,8 @@ def scan_speeds(
 
         columns = [v_ms, x0s, m_first, counts.astype(float)]
         multiple = 1
+        if chunk_size is None:
+            chunk_size = _CHUNK
         what = (f"the solver failed (step limit {options.max_steps} per hump period reached, "
                 f"step size collapsed or state non-finite)")
         hint = "raise max_steps, loosen rtol/atol or pass on_failure='nan'"
