@@ -52,6 +52,7 @@ from jax.sharding import PartitionSpec as P
 
 from ._road import AbstractRoad
 from ._solve import SolverOptions, _Inputs, erk_coefficients, erk_step
+from ._trig import computed_once
 from ._vector_field import ModelArgs, deformations, vector_field
 from ._vehicle import Vehicle
 
@@ -281,15 +282,19 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         else:
             u = road_input(t_i, h)
 
+        # A step's length is stored once (`computed_once`: the same bits) for the kernels of
+        # its stages. Read from the scanned array inside each of them, it made the steps
+        # 1.3-1.5x as long (seed protocol, 126 speeds, 0.7 ms, one core).
         def step(y, xs):
             t, dt, u_i = xs
-            y_next, k1 = erk_step(coefficients, y, t, dt, u_i, stage_field)
+            y_next, k1 = erk_step(coefficients, y, t, computed_once(dt), u_i, stage_field)
             return y_next, (y, k1[1])
 
         def located_step(carry, xs):
             # The dampers' velocities at a step's end are carried to the next step's start.
             y, g = carry
             t, dt, u_i = xs
+            dt = computed_once(dt)
             y_next, k1, k_last = erk_step(coefficients, y, t, dt, u_i, stage_field,
                                           last=True)
             y_next, g_next, split = split_at_switches(y, g, y_next, k1, k_last, t, dt, u_i)
