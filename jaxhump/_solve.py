@@ -27,6 +27,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from ._road import AbstractRoad
 from ._solvers import default_solver
+from ._trig import computed_once
 from ._validation import KMH_TO_MS, check_int, check_solver_options
 from ._vector_field import (
     ModelArgs,
@@ -540,7 +541,9 @@ class _ScanSteps:
         """The states after every step, (n, *z0.shape), of `z' = field(t, z, u)`."""
         def step(z, xs):
             t_i, h_i, u = xs
-            z_next, _ = erk_step(self.coefficients, z, t_i, h_i, u, field)
+            # Stored once for the stages' kernels (the identity to the bit; see the same
+            # in `jaxhump._scan_fixed`), not read from the scanned array inside each.
+            z_next, _ = erk_step(self.coefficients, z, t_i, computed_once(h_i), u, field)
             return z_next, z_next
 
         return jax.lax.scan(step, z0, (jnp.asarray(self.t_start), jnp.asarray(self.h),
