@@ -135,7 +135,7 @@ class CompileTimer:
         self.active = False
 
 
-def jaxhump_scan(speeds, proto, rtol, chunk_size=None, dt=None, located=False):
+def jaxhump_scan(speeds, proto, rtol, dt=None, located=False):
     """The adaptive scan at `rtol`, or with `dt` the fixed-step one (RK4 on the corners;
     `located`: with the dampers' switches located inside the steps)."""
     import jaxhump
@@ -147,7 +147,7 @@ def jaxhump_scan(speeds, proto, rtol, chunk_size=None, dt=None, located=False):
     return jaxhump.scan_speeds(
         jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, t_end=proto["t_end"],
         t_transient=proto["t_first"], x0="seed", options=options,
-        samples_per_period=1, classify=False, progress=False, chunk_size=chunk_size,
+        samples_per_period=1, classify=False, progress=False,
     )
 
 

@@ -405,8 +405,6 @@ def scan_speeds(
 
         mesh = device_mesh()
         multiple = 1 if mesh is None else mesh.size
-        if chunk_size is None:
-            chunk_size = _CHUNK * multiple
 
         def chunk(*a):
             points, *rest = scan_chunk_fixed(vehicle, road, *a, phases, is_sample, steady,
@@ -431,12 +429,12 @@ def scan_speeds(
 
         columns = [v_ms, x0s, m_first, counts.astype(float)]
         multiple = 1
-        if chunk_size is None:
-            chunk_size = _CHUNK
         what = (f"the solver failed (step limit {options.max_steps} per hump period reached, "
                 f"step size collapsed or state non-finite)")
         hint = "raise max_steps, loosen rtol/atol or pass on_failure='nan'"
 
+    if chunk_size is None:
+        chunk_size = _CHUNK * multiple  # 64 per device on the fixed-step path
     out = map_chunked(chunk, columns, chunk_size=chunk_size, progress=progress, desc="scan",
                       unit="speed", name="scan_speeds", multiple=multiple)
     points, sumsq, sumsq_y, ok, steps = out.outputs
