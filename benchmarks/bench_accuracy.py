@@ -466,11 +466,11 @@ def main() -> None:
         opts.jax_dts = [2e-3, 1e-3] if opts.quick else [4e-3, 3e-3, 2e-3, 1e-3, 7e-4, 6e-4,
                                                          5e-4, 2.5e-4]
     if opts.jax_dts_located is None:
-        opts.jax_dts_located = [1e-3] if opts.quick else [1e-3, 9e-4, 8e-4, 7e-4, 5e-4,
-                                                          4e-4, 2.5e-4]
+        opts.jax_dts_located = [1e-3] if opts.quick else [1e-3, 9e-4, 8e-4, 7e-4, 6e-4,
+                                                          5e-4, 4e-4, 2.5e-4]
     if opts.jax_dts_located_devices is None:
-        opts.jax_dts_located_devices = [] if opts.quick else [1e-3, 9e-4, 8e-4, 7e-4, 5e-4,
-                                                              4e-4, 2.5e-4]
+        opts.jax_dts_located_devices = [] if opts.quick else [1e-3, 9e-4, 8e-4, 7e-4, 6e-4,
+                                                              5e-4, 4e-4, 2.5e-4]
     if opts.jax_dts_devices is None:
         opts.jax_dts_devices = [2e-3] if opts.quick else [3e-3, 2e-3, 1e-3, 7e-4, 6e-4, 5e-4,
                                                           2.5e-4]

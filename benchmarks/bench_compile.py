@@ -9,7 +9,8 @@ Problems (speeds 45-70 km/h):
   Dopri8 at rtol 1e-8, atol 1e-10;
 - `seed-fixed`, `short-fixed`: the same with the fixed-step path on the corners
   (`SolverOptions(loop="scan")`, dt 2 ms and 1 ms); `seed126-fixed`: the seed protocol's 126
-  speeds with it.
+  speeds with it; `seed126-located`: the same at 0.6 ms with the dampers' switches located,
+  on both CPU cores as two host devices (the setting of `bench_accuracy.py`'s tight rows).
 
 For each problem, in this order and each in a new Python process:
 
@@ -72,6 +73,8 @@ PROBLEMS = {
     "seed-fixed": dict(n_speed=32, t_end=20.0, t_transient=10.0, x0="seed", dt=2e-3),
     "short-fixed": dict(n_speed=16, t_end=6.0, t_transient=3.0, x0="equilibrium", dt=1e-3),
     "seed126-fixed": dict(n_speed=126, t_end=20.0, t_transient=10.0, x0="seed", dt=2e-3),
+    "seed126-located": dict(n_speed=126, t_end=20.0, t_transient=10.0, x0="seed", dt=6e-4,
+                            locate=True, devices=2),
 }
 QUICK = {
     "seed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", rtol=1e-6, atol=1e-8),
@@ -80,6 +83,8 @@ QUICK = {
     "seed-fixed": dict(n_speed=8, t_end=3.0, t_transient=1.5, x0="seed", dt=2e-3),
     "short-fixed": dict(n_speed=4, t_end=1.0, t_transient=0.5, x0="equilibrium", dt=1e-3),
     "seed126-fixed": dict(n_speed=16, t_end=3.0, t_transient=1.5, x0="seed", dt=2e-3),
+    "seed126-located": dict(n_speed=16, t_end=3.0, t_transient=1.5, x0="seed", dt=1e-3,
+                            locate=True, devices=2),
 }
 
 
@@ -274,13 +279,16 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
     speeds = np.linspace(45.0, 70.0, problem["n_speed"])
     kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol") if k in problem}
     if "dt" in problem:  # the fixed-step path, on the corners
-        kw["options"] = jaxhump.SolverOptions(loop="scan", dt=problem["dt"])
+        kw["options"] = jaxhump.SolverOptions(loop="scan", dt=problem["dt"],
+                                              locate_switches=problem.get("locate", False))
+    # On several host devices, the default chunk (64 speeds per device).
+    chunk = None if problem.get("devices") else 64
     out = []
     for _ in range(calls):
         events.clear()
         w0, c0 = time.perf_counter(), time.process_time()
         ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds,
-                                 chunk_size=64, progress=False, classify=False, **kw)
+                                 chunk_size=chunk, progress=False, classify=False, **kw)
         out.append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "parts": _parts(events)})
     callbacks = -1 if not chunk_args else len(re.findall(
@@ -329,6 +337,8 @@ def run_child(problem: dict, calls: int, cache: str | None, variant: str = "as-i
         env["JAXHUMP_CACHE_DIR"] = cache
     if pythonpath:
         env["PYTHONPATH"] = pythonpath
+    if problem.get("devices"):  # the CPU's cores as host devices
+        env["XLA_FLAGS"] = f"--xla_force_host_platform_device_count={problem['devices']}"
     cmd = [sys.executable, str(Path(__file__).resolve()), "--child", json.dumps(problem),
            "--calls", str(calls), "--variant", variant] + (["--save", save] if save else [])
     proc = subprocess.run(cmd, env=env, capture_output=True, text=True)

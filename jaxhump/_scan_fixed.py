@@ -25,8 +25,8 @@ damper's relative velocity changes sign is taken again as two steps, to the swit
 it, the switch time found on the cubic Hermite interpolant of that velocity over the step
 (its values at both ends, its rates from the first and last stages; a few Newton iterations
 from the secant's root). A step is one lane of a chunk: where any lane switches, up to
-`_SPLIT_LANES` such lanes are gathered and stepped again together (all the chunk's lanes
-where more switch at once), under a `lax.cond` that skips the rest. Other kinks (the travel
+`_SPLIT_LANES` such lanes are gathered and stepped again together (batch after batch
+where more switch at once), under a `lax.switch` that skips the rest. Other kinks (the travel
 stops, a tyre leaving the road) are not located.
 
 Accuracy is set by `dt`, not by a tolerance: there is no error estimate. Check a result by
@@ -191,9 +191,12 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v,
                                             smoothing=eps, power_forms=options.power_forms))
 
-    lanes_field = jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1)  # (t, y, speeds, u)
+    # Each function of the lanes is traced once for each width of lanes (a chunk's, and a
+    # gathered batch's of split steps), not once per call: traced at every call, the
+    # vector field was traced 15 times for a located chunk, whose trace then took 3.0-3.9
+    # s of a first call (1.0-1.3 s now; `benchmarks/bench_compile.py`).
+    lanes_field = jax.jit(jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1))  # (t, y, v, u)
 
-    @jax.jit  # traced once for the stages of every step
     def stage_field(t, y, u):
         return lanes_field(t, y, speeds_ms, u)
 
@@ -206,8 +209,8 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     def switching_rate(t, y, dy, v, road_):  # one speed: the velocities' rates along dy
         return jax.jvp(lambda y_: switching(t, y_, v, road_), (y,), (dy,))[1]
 
-    switching_lanes = jax.vmap(switching, in_axes=(0, 1, 0, 0), out_axes=1)
-    switching_rates = jax.vmap(switching_rate, in_axes=(0, 1, 1, 0, 0), out_axes=1)
+    switching_lanes = jax.jit(jax.vmap(switching, in_axes=(0, 1, 0, 0), out_axes=1))
+    switching_rates = jax.jit(jax.vmap(switching_rate, in_axes=(0, 1, 1, 0, 0), out_axes=1))
 
     def split_at_switches(y, g0, y_next, k1, k_last, t, h, u_i):
         # Where a suspension damper switches inside the step, take it again as two steps,
@@ -220,6 +223,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         crossed = g0 * g1 < 0.0  # (2 dampers, speeds)
         lanes = jnp.any(crossed, axis=0)
 
+        @jax.jit  # traced once for both branches below
         def split(lane):
             # The steps of the lanes `lane` (indices into the chunk) taken again as two.
             g0_, g1_, crossed_ = g0[:, lane], g1[:, lane], crossed[:, lane]
@@ -243,31 +247,36 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             g_split = switching_lanes(t_ + h_, y_split, v_, ul_)
             return jnp.concatenate([y_split, g_split])
 
-        y_g = jnp.concatenate([y_next, g1])  # (8 + 2, speeds): the state and velocities
+        def split_some(carry):
+            # The first `_SPLIT_LANES` of the lanes left, gathered and taken again.
+            y_g, left = carry
+            lane = jnp.nonzero(left, size=_SPLIT_LANES, fill_value=0)[0]
+            used = jnp.arange(_SPLIT_LANES) < jnp.sum(left)
+            lane_or_none = jnp.where(used, lane, n_lanes)  # out of bounds: dropped
+            y_g = y_g.at[:, lane_or_none].set(split(lane), mode="drop")
+            return y_g, left.at[lane_or_none].set(False, mode="drop")
 
-        def split_some(_):
-            lane = jnp.nonzero(lanes, size=_SPLIT_LANES, fill_value=0)[0]
-            used = jnp.arange(_SPLIT_LANES) < jnp.sum(lanes)
-            return y_g.at[:, jnp.where(used, lane, n_lanes)].set(split(lane), mode="drop")
+        def split_all(carry):  # batch after batch until no lane is left
+            return jax.lax.while_loop(lambda c: jnp.any(c[1]), split_some, carry)
 
-        def split_all(_):
-            return jnp.where(lanes[None, :], split(jnp.arange(n_lanes)), y_g)
-
+        # The state and velocities (8 + 2, speeds). One width of gathered lanes is traced.
+        y_g = jnp.concatenate([y_next, g1])
         count = jnp.sum(lanes)
         branch = jnp.where(count == 0, 0, jnp.where(count <= _SPLIT_LANES, 1, 2))
-        y_g = jax.lax.switch(branch, (lambda _: y_g, split_some, split_all), None)
+        y_g, _ = jax.lax.switch(branch, (lambda c: c, split_some, split_all), (y_g, lanes))
         return y_g[:-2], y_g[-2:], lanes
 
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)
 
-    def road_input(t_i, h, speeds=speeds_ms):
+    @jax.jit  # traced once for each shape, as `lanes_field`
+    def road_input(t_i, h, speeds):
         grid = inputs(t_i[:, None, :] + inside[None, :, None] * h[:, None, :], speeds)
         return _Inputs(*(x[:, stage_of, :] for x in grid))  # fields (steps, stages, speeds)
 
     if proto.steady:
         t_steady = origin + (steady[0] + phases[:, None]) * period[None, :]
-        u_steady = road_input(t_steady[:-1], jnp.diff(t_steady, axis=0))
+        u_steady = road_input(t_steady[:-1], jnp.diff(t_steady, axis=0), speeds_ms)
 
     def run(carry, j):
         y, ok, steps, sumsq, sumsq_y, points = carry
@@ -278,9 +287,9 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         t_i, h = t_nodes[:-1], jnp.diff(t_nodes, axis=0)  # (steps, speeds)
         if proto.steady:
             in_steady = (j > 0) & jnp.all(((k >= steady[0]) & (k <= steady[1])) | ~active)
-            u = jax.lax.cond(in_steady, lambda: u_steady, lambda: road_input(t_i, h))
+            u = jax.lax.cond(in_steady, lambda: u_steady, lambda: road_input(t_i, h, speeds_ms))
         else:
-            u = road_input(t_i, h)
+            u = road_input(t_i, h, speeds_ms)
 
         # A step's length is stored once (`computed_once`: the same bits) for the kernels of
         # its stages. Read from the scanned array inside each of them, it made the steps

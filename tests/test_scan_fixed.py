@@ -103,9 +103,10 @@ def test_located_switches_restore_the_order():
 
 def test_located_switches_in_many_lanes_at_once():
     # Six speeds 1e-6 km/h apart switch in the same steps: more lanes than one gathered
-    # batch holds, so those steps are taken again over the whole chunk; a speed alone is
-    # gathered. Both split the same steps and are as accurate (they differ in the last
-    # bits, which may decide whether a switch just at a step's end falls inside it).
+    # batch holds, so those steps are taken again in two batches (four lanes, then two);
+    # a speed alone is gathered with three unused lanes. Both split the same steps and are
+    # as accurate (they differ in the last bits, the chunks' widths differing, which may
+    # decide whether a switch just at a step's end falls inside it).
     kw = dict(PROTOCOL, options=fixed(1e-3, locate_switches=True))
     speeds = 52.0 + 1e-6 * np.arange(6)
     many = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
