@@ -194,7 +194,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     # Each function of the lanes is traced once for each width of lanes (a chunk's, and a
     # gathered batch's of split steps), not once per call: traced at every call, the
     # vector field was traced 15 times for a located chunk, whose trace then took 3.0-3.9
-    # s of a first call (1.0-1.3 s now; `benchmarks/bench_compile.py`).
+    # s of a first call (0.9-1.3 s now; `benchmarks/bench_compile.py`).
     lanes_field = jax.jit(jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1))  # (t, y, v, u)
 
     def stage_field(t, y, u):
