@@ -193,7 +193,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
 
     # Each function of the lanes is traced once for each width of lanes (a chunk's, and a
     # gathered batch's of split steps), not once per call: traced at every call, the
-    # vector field was traced 15 times for a located chunk, whose trace then took 3.0-3.9
+    # vector field was traced 15 times for a located chunk, whose trace then took 2.8-4.0
     # s of a first call (0.9-1.3 s now; `benchmarks/bench_compile.py`).
     lanes_field = jax.jit(jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1))  # (t, y, v, u)
 
@@ -260,6 +260,8 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             return jax.lax.while_loop(lambda c: jnp.any(c[1]), split_some, carry)
 
         # The state and velocities (8 + 2, speeds). One width of gathered lanes is traced.
+        # The branch of one batch is `split_all`'s first pass without its loop: the loop
+        # alone, one copy of the split's code, measured 1.37 against 1.33 s (README).
         y_g = jnp.concatenate([y_next, g1])
         count = jnp.sum(lanes)
         branch = jnp.where(count == 0, 0, jnp.where(count <= _SPLIT_LANES, 1, 2))
