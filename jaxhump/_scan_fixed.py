@@ -26,7 +26,7 @@ it, the switch time found on the cubic Hermite interpolant of that velocity over
 (its values at both ends, its rates from the first and last stages; a few Newton iterations
 from the secant's root). A step is one lane of a chunk: where any lane switches, up to
 `_SPLIT_LANES` such lanes are gathered and stepped again together (batch after batch
-where more switch at once), under a `lax.switch` that skips the rest. Other kinks (the travel
+where more switch at once), under a `lax.cond` that skips the rest. Other kinks (the travel
 stops, a tyre leaving the road) are not located.
 
 Accuracy is set by `dt`, not by a tolerance: there is no error estimate. Check a result by
@@ -259,13 +259,12 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         def split_all(carry):  # batch after batch until no lane is left
             return jax.lax.while_loop(lambda c: jnp.any(c[1]), split_some, carry)
 
-        # The state and velocities (8 + 2, speeds). One width of gathered lanes is traced.
-        # The branch of one batch is `split_all`'s first pass without its loop: the loop
-        # alone, one copy of the split's code, measured 1.37 against 1.33 s (README).
+        # The state and velocities (8 + 2, speeds). One width of gathered lanes is traced,
+        # and the program holds one copy of the split: a `lax.switch` with a branch of its
+        # own for a single batch ran at the same speed, but its second copy made the
+        # program 1.6x as long to load from the cache and to compile (README).
         y_g = jnp.concatenate([y_next, g1])
-        count = jnp.sum(lanes)
-        branch = jnp.where(count == 0, 0, jnp.where(count <= _SPLIT_LANES, 1, 2))
-        y_g, _ = jax.lax.switch(branch, (lambda c: c, split_some, split_all), (y_g, lanes))
+        y_g, _ = jax.lax.cond(jnp.any(lanes), split_all, lambda c: c, (y_g, lanes))
         return y_g[:-2], y_g[-2:], lanes
 
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
