@@ -38,23 +38,19 @@ sample interval saving its end (`SaveAt(t1=True)`, a prototype). It reports the 
 callbacks in each lowered program, the first and second calls' times and the largest
 difference of the Poincare points from the scan as it is.
 
-`--export` times a prototype of a trace cache on `short`: the scan's traced program kept with
-`jax.export` by one process and called by the next without tracing (three processes: the
-cold one writes it, the second compiles the call's wrapper into the cache, the third is
-timed). It bounds what skipping the trace would give; it is not package code (no key, one
-problem per file).
+`--traces-off` also runs the three processes of each problem with the store of traced
+programs switched off (`JAXHUMP_NO_TRACES=1`, `jaxhump._traces`): the warm first call then
+traces and lowers the scan as before the store, in the same run.
 
 Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only NAME ...`,
-`--options`, `--export`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
+`--options`, `--traces-off`, `--baseline PATH`). Writes `benchmarks/out/compile.json`.
 """
 
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import json
 import os
-import pickle
 import re
 import subprocess
 import sys
@@ -189,47 +185,6 @@ def _use_variant(variant: str) -> None:
         scan_module.solve = _solve_pieces
 
 
-def _use_exported(scan_module, path: str, write: bool) -> None:
-    """Prototype of a trace cache: the scan's traced program kept with `jax.export`.
-
-    `write`: trace as usual, then export the chunk's program (its array arguments flattened,
-    the rest baked in) and serialize it to `path`. Else: deserialize it and call it instead
-    of tracing (valid only for the same static arguments and shapes; a prototype, with no
-    key: the benchmark runs one problem per file).
-    """
-    import equinox as eqx
-    import jax
-
-    real_chunk = scan_module._scan_chunk
-
-    def split(args):
-        dynamic, static = eqx.partition(args, eqx.is_array)
-        leaves, treedef = jax.tree.flatten(dynamic)
-        return leaves, treedef, static
-
-    if write:
-        def exporting(*args):
-            out = real_chunk(*args)
-            if not Path(path).exists():
-                leaves, treedef, static = split(args)
-
-                def flat(*leaves):
-                    return real_chunk(*eqx.combine(jax.tree.unflatten(treedef, leaves), static))
-
-                avals = [jax.ShapeDtypeStruct(np.shape(x), np.asarray(x).dtype) for x in leaves]
-                exported = jax.export.export(jax.jit(flat))(*avals)
-                # pickled: Exported.serialize needs the flatbuffers package (not installed)
-                # (without its vjp builder, a local function: no gradients are needed)
-                exported = dataclasses.replace(exported, _get_vjp=None)
-                Path(path).write_bytes(pickle.dumps(exported))
-            return out
-
-        scan_module._scan_chunk = exporting
-        return
-    exported = pickle.loads(Path(path).read_bytes())
-    scan_module._scan_chunk = lambda *args: exported.call(*split(args)[0])
-
-
 # --------------------------------------------------------------------------------------------
 # One process: import, calls, what the cache did.
 
@@ -265,17 +220,14 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
     log.setLevel(logging.DEBUG)
     chunk_args = []
     real_chunk = scan_module._scan_chunk
-    if variant in ("export", "exported"):
-        _use_exported(scan_module, save, write=variant == "export")
-    else:
-        _use_variant(variant)
+    _use_variant(variant)
 
-        def record(*args):
-            if not chunk_args:
-                chunk_args.append(args)
-            return real_chunk(*args)
+    def record(*args):
+        if not chunk_args:
+            chunk_args.append(args)
+        return real_chunk(*args)
 
-        scan_module._scan_chunk = record
+    scan_module._scan_chunk = record
     speeds = np.linspace(45.0, 70.0, problem["n_speed"])
     kw = {k: problem[k] for k in ("t_end", "t_transient", "x0", "rtol", "atol") if k in problem}
     if "dt" in problem:  # the fixed-step path, on the corners
@@ -293,10 +245,10 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
                     "parts": _parts(events)})
     callbacks = -1 if not chunk_args else len(re.findall(
         r"custom_call\s*@\w*callback", real_chunk.lower(*chunk_args[0]).as_text()))
-    if save and variant not in ("export", "exported"):
+    if save:
         np.savez(save, poincare=ds.poincare.values, num_steps=ds.num_steps.values)
     # The adaptive path's program is `_scan_chunk`, the fixed-step one's `_chunk`.
-    scan_log = [m for m in messages if "_chunk" in m or "exported" in m]
+    scan_log = [m for m in messages if "_chunk" in m]
     return {
         "calls": out, "imports": imports, "host_callbacks": callbacks,
         "cache_hit": any("cache hit" in m for m in scan_log),
@@ -328,9 +280,12 @@ def _parts(events) -> dict:
 
 
 def run_child(problem: dict, calls: int, cache: str | None, variant: str = "as-is",
-              pythonpath: str | None = None, save: str | None = None) -> dict:
+              pythonpath: str | None = None, save: str | None = None,
+              env_extra: dict | None = None) -> dict:
     env = {k: v for k, v in os.environ.items()
-           if k not in ("JAXHUMP_CACHE_DIR", "JAXHUMP_NO_CACHE", "JAX_COMPILATION_CACHE_DIR")}
+           if k not in ("JAXHUMP_CACHE_DIR", "JAXHUMP_NO_CACHE", "JAXHUMP_NO_TRACES",
+                        "JAX_COMPILATION_CACHE_DIR")}
+    env.update(env_extra or {})
     if cache is None:
         env["JAXHUMP_NO_CACHE"] = "1"
     else:
@@ -351,17 +306,23 @@ def _fmt(call: dict) -> str:
     return f"{call['wall_s']:7.2f} / {call['cpu_s']:7.2f}"
 
 
-def three_calls(name: str, problem: dict, pythonpath: str | None, label: str) -> dict:
+def three_calls(name: str, problem: dict, pythonpath: str | None, label: str,
+                env_extra: dict | None = None) -> dict:
     with tempfile.TemporaryDirectory(prefix="jaxhump-bench-cache-") as cache:
-        cold = run_child(problem, 1, cache, pythonpath=pythonpath)
-        entries = sorted(p.name for p in Path(cache).iterdir() if "_scan_chunk" in p.name)
-        warm = run_child(problem, 1, cache, pythonpath=pythonpath)
-        steady = run_child(problem, 2, cache, pythonpath=pythonpath)
+        kw = {"pythonpath": pythonpath, "env_extra": env_extra}
+        cold = run_child(problem, 1, cache, **kw)
+        entries = sorted(p.name for p in Path(cache).iterdir()
+                         if "_scan_chunk" in p.name or "_chunk_call" in p.name)
+        traces = Path(cache) / "traces"
+        stored = sorted(p.name for p in traces.iterdir()) if traces.is_dir() else []
+        warm = run_child(problem, 1, cache, **kw)
+        steady = run_child(problem, 2, cache, **kw)
     rows = {"cold first call": cold["calls"][0], "warm first call": warm["calls"][0],
             "warm first call (2nd sample)": steady["calls"][0],
             "steady state": steady["calls"][1]}
     print(f"\n{label} / {name} {problem}")
-    print(f"  scan entries written by the cold process: {len(entries)}; warm process: "
+    print(f"  scan entries written by the cold process: {len(entries)} compiled, "
+          f"{len(stored)} traced; warm process: "
           f"cache hit {warm['cache_hit']}, host callbacks in the program "
           f"{warm['host_callbacks']}, refusals {len(warm['not_written'])}")
     print("  call                           wall / CPU [s]    of which (wall s): trace, lower, "
@@ -379,7 +340,8 @@ def three_calls(name: str, problem: dict, pythonpath: str | None, label: str) ->
           f"{_fmt(imp)} s, not in the calls; with them the warm first call is "
           f"{(warm['calls'][0]['wall_s'] + imp['wall_s']) / steady['calls'][1]['wall_s']:.2f}"
           f"x the steady state (wall)")
-    return {"problem": problem, "rows": rows, "entries": entries, "cold": cold, "warm": warm,
+    return {"problem": problem, "rows": rows, "entries": entries, "traces": stored,
+            "cold": cold, "warm": warm,
             "steady": steady, "warm_over_steady_wall": ratio_wall,
             "warm_over_steady_cpu": ratio_cpu}
 
@@ -405,29 +367,13 @@ def options(problem: dict) -> dict:
     return out
 
 
-def export_prototype(problem: dict) -> dict:
-    """Warm first calls without tracing: the traced program from a file (`jax.export`)."""
-    with tempfile.TemporaryDirectory(prefix="jaxhump-bench-export-") as tmp:
-        cache, blob = str(Path(tmp) / "cache"), str(Path(tmp) / "scan.jaxexport")
-        run_child(problem, 1, cache, variant="export", save=blob)  # cold, writes the file
-        run_child(problem, 1, cache, variant="exported", save=blob)  # compiles the wrapper
-        warm = run_child(problem, 2, cache, variant="exported", save=blob)
-    first, steady = warm["calls"]
-    print(f"\nexport prototype / short {problem}: warm first call {_fmt(first)}, steady "
-          f"{_fmt(steady)} (wall / CPU s), ratio {first['wall_s'] / steady['wall_s']:.2f} "
-          f"(wall); trace {first['parts']['trace_s']:.2f} s, lower "
-          f"{first['parts']['lower_s']:.2f} s, all programs compiled or loaded "
-          f"{first['parts']['other_programs_s']:.2f} s, cache hit {warm['cache_hit']}")
-    return warm
-
-
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--only", nargs="+", choices=sorted(PROBLEMS))
     parser.add_argument("--options", action="store_true")
-    parser.add_argument("--export", action="store_true",
-                        help="also time a trace cache prototype (jax.export) on `short`")
+    parser.add_argument("--traces-off", action="store_true",
+                        help="also run each problem with the store of traced programs off")
     parser.add_argument("--baseline", help="another checkout to measure first (PYTHONPATH)")
     parser.add_argument("--child", help=argparse.SUPPRESS)
     parser.add_argument("--calls", type=int, default=1, help=argparse.SUPPRESS)
@@ -443,12 +389,14 @@ def main() -> None:
     report = {"load_start": os.getloadavg(), "quick": args.quick}
     if args.options:
         report["options"] = options(problems["short"])
-    if args.export:
-        report["export_prototype"] = export_prototype(problems["short"])
     for name in names:
         if args.baseline:
             report[f"baseline_{name}"] = three_calls(name, problems[name], args.baseline,
                                                      "baseline")
+        if args.traces_off:
+            report[f"traces_off_{name}"] = three_calls(
+                name, problems[name], None, "this checkout, traces off",
+                env_extra={"JAXHUMP_NO_TRACES": "1"})
         report[name] = three_calls(name, problems[name], None, "this checkout")
     report["load_end"] = os.getloadavg()
     print(f"\nload average at end: {report['load_end']}")

@@ -57,6 +57,7 @@ from ._road import AbstractRoad, HumpRoad
 from ._scan_fixed import FixedProtocol, device_mesh, phase_grid, scan_chunk_fixed, start_periods
 from ._simulate import check_model, initial_state, solver_options
 from ._solve import KinkTimes, SolverOptions, solve
+from ._traces import stored_jit
 from ._validation import KMH_TO_MS, check_int, check_real, check_speeds
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
@@ -184,7 +185,7 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_rec
     return points, sumsq, sumsq_y, ok, steps
 
 
-@eqx.filter_jit
+@stored_jit
 def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_record,
                 proto: _Protocol):
     with _save_time_checks_left_out():

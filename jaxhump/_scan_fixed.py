@@ -52,6 +52,7 @@ from jax.sharding import PartitionSpec as P
 
 from ._road import AbstractRoad
 from ._solve import SolverOptions, _Inputs, erk_coefficients, erk_step
+from ._traces import stored_jit
 from ._trig import computed_once
 from ._vector_field import ModelArgs, deformations, vector_field
 from ._vehicle import Vehicle
@@ -371,7 +372,7 @@ def _chunk_call(vehicle, road, speeds_ms, y0s, m_first, counts, k_start, phases,
 #: One chunk of a fixed-step scan: `(vehicle, road, speeds_ms, y0s, m_first, counts,
 #: k_start, phases, is_sample, steady, proto, mesh)`; `mesh` (or None) splits the speeds
 #: over the local devices (`device_mesh`).
-scan_chunk_fixed = eqx.filter_jit(_chunk_call)
+scan_chunk_fixed = stored_jit(_chunk_call)
 
 
 def device_mesh():
