@@ -32,6 +32,11 @@ Compilation: the cold first call (empty cache, new process), the warm first call
 process (cache filled by the cold one) and the steady-state call are measured in subprocesses
 for the seed protocol at rtol 1e-8.
 
+On a GPU (`JAX_PLATFORMS=cuda`, with a jaxlib built for CUDA) the same script runs jaxhump's
+rows there and the peers on the CPU; it prints and stores the platform and the card. The
+rows split over "2 cores" are then the same scan on the GPU's one device (the host-device
+flag only splits a CPU).
+
 Run: `python benchmarks/bench_accuracy.py` (about 20 min on a 2-core CPU) or `--quick` (a
 smoke run of a minute or two). Each run is timed once after its compilation; `--repeats N`
 times each jaxhump, CyRK and numba run N times and keeps the fastest (SciPy's run once).
@@ -482,14 +487,17 @@ def main() -> None:
 
     import jax
 
+    device = jax.devices()[0]
     print(f"bench_accuracy: {os.cpu_count()} CPUs, load average {os.getloadavg()[0]:.1f}, "
-          f"jax {jax.__version__} on {jax.devices()[0].platform}", flush=True)
+          f"jax {jax.__version__} on {device.platform} ({device.device_kind}, "
+          f"{jax.device_count()} device(s)); the peers run on the CPU", flush=True)
     check = check_peers_against_jaxhump()
     print(f"peer right-hand side vs jaxhump.vector_field (200 random states, 54 km/h): max "
           f"relative difference {check['rhs_max_rel_diff']:.1e}; eq. 14 state "
           f"{check['x0_max_diff']:.1e}")
     timer = CompileTimer()
-    rows, info = [], {"check": check}
+    rows, info = [], {"check": check, "platform": device.platform,
+                      "device_kind": device.device_kind, "device_count": jax.device_count()}
 
     def save():
         (out / "accuracy.json").write_text(json.dumps({"rows": rows, "info": info,
