@@ -1,16 +1,13 @@
 """The scan's compiled program: free of host callbacks, kept in the persistent cache, shared
 by nearby problem sizes (bucketed period counts) without changing the answers."""
 
-import json
-import os
-import subprocess
-import sys
 import textwrap
 
 import equinox._errors as eqx_errors
 import jax
 import numpy as np
 import pytest
+from _probes import COMPILER_LOG, run_probe
 
 import jaxhump
 import jaxhump._scan as scan_module
@@ -72,19 +69,10 @@ def test_scan_program_holds_no_host_callback(model, scan, monkeypatch):
     assert eqx_errors.EQX_ON_ERROR == user_setting
 
 
-_PROBE = textwrap.dedent("""
-    import json, logging
+_PROBE = COMPILER_LOG + textwrap.dedent("""
+    import json
     import jaxhump
 
-    messages = []
-
-    class Keep(logging.Handler):
-        def emit(self, record):
-            messages.append(record.getMessage())
-
-    log = logging.getLogger("jax._src.compiler")
-    log.addHandler(Keep())
-    log.setLevel(logging.DEBUG)
     ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], t_end=0.3,
                              samples_per_period=2, chunk_size=1, classify=False,
                              progress=False)
@@ -96,13 +84,8 @@ _PROBE = textwrap.dedent("""
 """)
 
 
-def _probe(folder):
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("JAXHUMP_NO_CACHE", "JAX_COMPILATION_CACHE_DIR")}
-    env.update(JAXHUMP_CACHE_DIR=str(folder), JAX_PLATFORMS="cpu")
-    out = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                         text=True, timeout=600, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+def _probe(folder, **env_extra):
+    return run_probe(_PROBE, folder, **env_extra)
 
 
 def test_a_second_process_loads_the_scan_from_the_cache(tmp_path):

@@ -2,10 +2,6 @@
 with the same answers bit for bit; keys that tell apart what changes a trace; damaged
 entries refused; everything the key cannot pin traced as usual."""
 
-import json
-import os
-import subprocess
-import sys
 import textwrap
 
 import diffrax
@@ -14,14 +10,15 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _probes import COMPILER_LOG, run_probe
 
 import jaxhump
 from jaxhump import _traces
 from jaxhump._traces import _fingerprint, _NotStorable, stored_jit
 from jaxhump._vector_field import ModelArgs, vector_field
 
-_PROBE = textwrap.dedent("""
-    import json, logging
+_PROBE = COMPILER_LOG + textwrap.dedent("""
+    import json
     import jaxhump
     import jaxhump._scan_fixed as fixed
 
@@ -33,15 +30,6 @@ _PROBE = textwrap.dedent("""
         return real_chunk(*args)
 
     fixed._chunk = counting
-    messages = []
-
-    class Keep(logging.Handler):
-        def emit(self, record):
-            messages.append(record.getMessage())
-
-    log = logging.getLogger("jax._src.compiler")
-    log.addHandler(Keep())
-    log.setLevel(logging.DEBUG)
     ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0, 52.0], t_end=0.6,
                              t_transient=0.2, x0="seed", chunk_size=2,
                              options=jaxhump.SolverOptions(loop="scan", dt=2e-3),
@@ -56,12 +44,7 @@ _PROBE = textwrap.dedent("""
 
 
 def _probe(folder, **env_extra):
-    env = {k: v for k, v in os.environ.items()
-           if k not in ("JAXHUMP_NO_CACHE", "JAXHUMP_NO_TRACES", "JAX_COMPILATION_CACHE_DIR")}
-    env.update(JAXHUMP_CACHE_DIR=str(folder), JAX_PLATFORMS="cpu", **env_extra)
-    out = subprocess.run([sys.executable, "-c", _PROBE], env=env, capture_output=True,
-                         text=True, timeout=600, check=True)
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_probe(_PROBE, folder, **env_extra)
 
 
 def test_a_second_process_skips_the_trace_with_the_same_answers(tmp_path):
