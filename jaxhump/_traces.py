@@ -1,8 +1,9 @@
 """Traced programs kept on disk: a scan's first call in a new process skips Python tracing.
 
 The persistent compilation cache (`jaxhump._cache`) spares a new process the XLA compilation
-of a scan's program, but not the tracing and lowering that come before it: 0.5-1.3 s of a
-warm first call on a small CPU, against steady states of 0.4-1.5 s. `stored_jit(fun)` is
+of a scan's program, but not the tracing and lowering that come before it: on a small CPU
+0.4-0.8 s of a fixed-step scan's warm first call and 3.0-3.6 s of an adaptive one's
+(`benchmarks/bench_compile.py`), against steady states of 0.45-4.5 s. `stored_jit(fun)` is
 `equinox.filter_jit(fun)` whose traced program is also exported (`jax.export`) into
 `<cache folder>/traces/`, under a key that covers everything the trace depends on. A later
 process with the same key deserializes that program instead of tracing `fun`, and compiles
@@ -233,8 +234,10 @@ class StoredJit:
             return self._jitted(*args)
         meshes = []
         try:
+            # The fingerprint holds the arguments' whole structure (field by field), so the
+            # treedef is not added: its text may hold a static leaf's repr with an address.
             described = (_FORMAT, _pinned(self._fun), _environment(), _settings(),
-                         str(treedef), _fingerprint(args, meshes))
+                         _fingerprint(args, meshes))
         except _NotStorable:
             return self._jitted(*args)
         if len({id(m) for m in meshes}) > 1:
