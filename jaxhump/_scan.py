@@ -58,7 +58,7 @@ from ._scan_fixed import FixedProtocol, device_mesh, phase_grid, scan_chunk_fixe
 from ._simulate import check_model, initial_state, solver_options
 from ._solve import KinkTimes, SolverOptions, solve
 from ._traces import stored_jit
-from ._validation import KMH_TO_MS, check_int, check_real, check_speeds
+from ._validation import KMH_TO_MS, check_int, check_real, check_speeds, on_host
 from ._vector_field import STATE_NAMES, ModelArgs, vector_field
 from ._vehicle import Vehicle
 
@@ -253,8 +253,9 @@ def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
         raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
     # A street's layout arrays have dimensions; one road is one hump period and origin.
     road_leaves = jax.tree.leaves(road) if isinstance(road, HumpRoad) else []
+    host_road = on_host(road)
     if any(np.ndim(leaf) for leaf in jax.tree.leaves(vehicle) + road_leaves) \
-            or np.ndim(road.hump_period(1.0)) or np.ndim(road.phase_origin):
+            or np.ndim(host_road.hump_period(1.0)) or np.ndim(host_road.phase_origin):
         raise ValueError("scan_speeds takes one vehicle and one road (scalar fields)")
     return speeds
 
@@ -372,11 +373,14 @@ def scan_speeds(
                              max_steps=max_steps, smoothing=smoothing, scan_loop=True)
     if lyapunov:
         _check_lyapunov_options(lyapunov_options or {})
-    x0s, x0_kind = _resolve_x0(vehicle, x0, speeds.size)
+    # The set-up reads the parameters in NumPy (the same bits, no small eager programs on a
+    # new process's first call); the chunks take the vehicle and road as given.
+    host_vehicle, host_road = on_host(vehicle), on_host(road)
+    x0s, x0_kind = _resolve_x0(host_vehicle, x0, speeds.size)
 
     # The protocol, per speed, in whole hump periods locked to the road.
     v_ms = speeds * KMH_TO_MS
-    m_first, t_first, period, counts = _strobe_protocol(road, v_ms, t_transient, t_end,
+    m_first, t_first, period, counts = _strobe_protocol(host_road, v_ms, t_transient, t_end,
                                                         n_points)
     if np.any(counts < 2):
         bad = speeds[counts < 2]
@@ -386,19 +390,19 @@ def scan_speeds(
         )
     n_record = int(np.max(counts)) - 1
     seg = float(np.max(period))
-    wheelbase = float(vehicle.wheelbase)
+    wheelbase = float(host_vehicle.wheelbase)
     options = options.resolved(
         span=seg, adjoint=diffrax.ForwardMode(), vehicle=vehicle,
-        max_humps=road.humps_bound(float(np.max(v_ms)), wheelbase, 0.0,
-                                   seg + wheelbase / float(np.min(v_ms))),
+        max_humps=host_road.humps_bound(float(np.max(v_ms)), wheelbase, 0.0,
+                                        seg + wheelbase / float(np.min(v_ms))),
     )
     extra_attrs = {}
     if options.loop == "scan":
-        phases, is_sample = phase_grid(road, wheelbase, seg, float(options.dt),
+        phases, is_sample = phase_grid(host_road, wheelbase, seg, float(options.dt),
                                        int(samples_per_period))
-        k_start = start_periods(road, period, m_first)
+        k_start = start_periods(host_road, period, m_first)
         n_periods = int(np.max(m_first + counts - 1 - k_start))
-        steady = road.steady_periods(wheelbase)
+        steady = host_road.steady_periods(wheelbase)
         fixed = FixedProtocol(n_periods=_bucket(n_periods), n_record=_bucket(n_record),
                               options=options, steady=steady is not None)
         extra_attrs["steps_per_period"] = int(phases.size - 1)

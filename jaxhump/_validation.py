@@ -31,6 +31,7 @@ __all__ = [
     "check_solver_options",
     "check_speeds",
     "is_traced",
+    "on_host",
     "to_real",
     "to_static_real",
     "KMH_TO_MS",
@@ -47,6 +48,25 @@ def is_traced(*values) -> bool:
     """True if any leaf of `values` is a JAX tracer (abstract value)."""
     leaves = jax.tree_util.tree_leaves(values)
     return any(isinstance(leaf, jax.core.Tracer) for leaf in leaves)
+
+
+def on_host(tree):
+    """`tree` with its JAX arrays copied to the host as NumPy arrays.
+
+    Set-up arithmetic on concrete parameters (hump periods, static deflections, bounds) is
+    then NumPy's, instead of one small XLA program per operation, each traced and compiled
+    (or loaded from the cache) on a new process's first call. NumPy's addition,
+    multiplication and division are IEEE's in both, and NumPy's power gives XLA's bits on
+    the CPU (tested on the presets and random vehicles); a function whose bits differ (the
+    arcsine) is left to JAX by the caller.
+
+    Example:
+        >>> import jax.numpy as jnp
+        >>> from jaxhump._validation import on_host
+        >>> type(on_host({"a": jnp.ones(2)})["a"]).__name__
+        'ndarray'
+    """
+    return jax.tree.map(lambda x: np.asarray(x) if isinstance(x, jax.Array) else x, tree)
 
 
 def _shown(value) -> str:

@@ -11,6 +11,7 @@ import dataclasses
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
 from ._suspension import as_flag, check_vehicle_options
@@ -172,11 +173,16 @@ class Vehicle(eqx.Module):
         about 0.3 m away from it, so a run from it begins with a large transient.
 
         Returns:
-            State `[x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`, shape (8,).
+            State `[x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`, shape (8,); a
+            NumPy array for a vehicle whose leaves are NumPy arrays
+            (`jaxhump._validation.on_host`), with the same bits.
         """
         ds = self.static_deflections()
         L = self.wheelbase
         delta_xb = (self.l_f * ds.r2 + self.l_r * ds.f2) / L
+        # XLA's arcsine whatever the leaves: NumPy's differs from it in the last bit.
         delta_theta = jnp.arcsin((ds.f2 - ds.r2) / L)
-        zero = jnp.zeros_like(delta_xb)
-        return jnp.stack([-delta_xb, zero, delta_theta, zero, -ds.f2, zero, -ds.r2, zero])
+        xp = np if isinstance(delta_xb, np.ndarray | np.generic) else jnp
+        delta_theta = xp.asarray(delta_theta)
+        zero = xp.zeros_like(delta_xb)
+        return xp.stack([-delta_xb, zero, delta_theta, zero, -ds.f2, zero, -ds.r2, zero])

@@ -57,6 +57,36 @@ def test_seed_initial_condition_is_eq14():
     assert np.sin(y0[2]) == pytest.approx(float(ds.f2 - ds.r2) / L)
 
 
+@pytest.mark.parametrize("cars", ["presets", "random"])
+def test_set_up_on_the_host_has_jaxs_bits(cars):
+    # scan_speeds reads the vehicle and road in NumPy (`on_host`) for its set-up: the same
+    # bits as JAX's eager operations, the seed state's arcsine left to XLA.
+    from jaxhump import vehicles
+    from jaxhump._validation import on_host
+
+    rng = np.random.default_rng(7)
+    cars = [vehicles.preset(n) for n in vehicles.PRESETS] if cars == "presets" else [
+        dataclasses.replace(SEED, m_b=1180.0 * rng.uniform(0.5, 2.0),
+                            l_f=1.123 * rng.uniform(0.7, 1.3),
+                            k_f2=float(SEED.k_f2) * rng.uniform(0.5, 2.0),
+                            k_r1=float(SEED.k_r1) * rng.uniform(0.5, 2.0),
+                            n_f2=rng.choice([1.0, 1.1, 1.25, 1.5]),
+                            n_r2=rng.choice([1.0, 1.3, 1.5]), n_r1=rng.choice([1.0, 1.7]))
+        for _ in range(40)]
+    for car in cars:
+        host = on_host(car)
+        assert isinstance(host.m_b, np.ndarray)
+        device, on_cpu = car.seed_initial_state(), host.seed_initial_state()
+        assert isinstance(on_cpu, np.ndarray) and on_cpu.shape == (8,)
+        np.testing.assert_array_equal(on_cpu, np.asarray(device))
+        for a, b in zip(jax.tree.leaves(host.static_deflections()),
+                        jax.tree.leaves(car.static_deflections()), strict=True):
+            assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
+    road = jaxhump.HumpRoad.from_width_duty(1.3, 0.37)
+    speeds = np.linspace(10.0, 30.0, 7)
+    assert np.array_equal(on_host(road).hump_period(speeds), np.asarray(road.hump_period(speeds)))
+
+
 # ---------------------------------------------------------------- linear limit
 def linear_vehicle():
     kw = {n: 1.0 for n in ("n_f1", "n_r1", "n_f2", "n_r2")}

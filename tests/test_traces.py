@@ -52,7 +52,8 @@ def test_a_second_process_skips_the_trace_with_the_same_answers(tmp_path):
     first = _probe(folder)
     assert first["traced"] == 1
     entries = sorted(p.name for p in (folder / "traces").iterdir())
-    assert len(entries) == 1 and entries[0].startswith("_chunk_call-"), entries
+    # The scan's chunk, and the road's corners of its set-up.
+    assert [e.split("-")[0] for e in entries] == ["_chunk_call", "_unit_speed_kinks"], entries
     second = _probe(folder)
     assert second["traced"] == 0, "the second process traced the scan again"
     assert len(second["hits"]) == 1, second["hits"]  # and compiled nothing either
