@@ -314,7 +314,9 @@ def three_calls(name: str, problem: dict, pythonpath: str | None, label: str,
         entries = sorted(p.name for p in Path(cache).iterdir()
                          if "_scan_chunk" in p.name or "_chunk_call" in p.name)
         traces = Path(cache) / "traces"
-        stored = sorted(p.name for p in traces.iterdir()) if traces.is_dir() else []
+        stored = sorted(p.name for p in traces.iterdir()
+                        if p.name.startswith(("_scan_chunk-", "_chunk_call-"))) \
+            if traces.is_dir() else []
         warm = run_child(problem, 1, cache, **kw)
         steady = run_child(problem, 2, cache, **kw)
     rows = {"cold first call": cold["calls"][0], "warm first call": warm["calls"][0],

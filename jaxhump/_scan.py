@@ -233,6 +233,8 @@ def _resolve_x0(vehicle, x0, n_speed):
 
 def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
                       samples_per_period, chunk_size, on_failure):
+    """The checked speeds (km/h), and NumPy copies of the vehicle and road for the set-up
+    (`on_host`: the same bits, no small eager programs on a new process's first call)."""
     check_model(vehicle, road)
     if not road.is_periodic:
         hint = " (Street.periodic builds an endless street that does)" \
@@ -257,7 +259,7 @@ def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
     if any(np.ndim(leaf) for leaf in jax.tree.leaves(vehicle) + road_leaves) \
             or np.ndim(host_road.hump_period(1.0)) or np.ndim(host_road.phase_origin):
         raise ValueError("scan_speeds takes one vehicle and one road (scalar fields)")
-    return speeds
+    return speeds, on_host(vehicle), host_road
 
 
 def _strobe_protocol(road, v_ms, t_transient, t_end, n_points):
@@ -367,15 +369,14 @@ def scan_speeds(
     """
     import xarray as xr
 
-    speeds = _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
-                               samples_per_period, chunk_size, on_failure)
+    speeds, host_vehicle, host_road = _check_scan_input(
+        vehicle, road, speeds_kmh, t_end, t_transient, n_points, samples_per_period,
+        chunk_size, on_failure)
     options = solver_options(options, solver=solver, rtol=rtol, atol=atol, dt=dt,
                              max_steps=max_steps, smoothing=smoothing, scan_loop=True)
     if lyapunov:
         _check_lyapunov_options(lyapunov_options or {})
-    # The set-up reads the parameters in NumPy (the same bits, no small eager programs on a
-    # new process's first call); the chunks take the vehicle and road as given.
-    host_vehicle, host_road = on_host(vehicle), on_host(road)
+    # The set-up reads the host copies; the chunks take the vehicle and road as given.
     x0s, x0_kind = _resolve_x0(host_vehicle, x0, speeds.size)
 
     # The protocol, per speed, in whole hump periods locked to the road.

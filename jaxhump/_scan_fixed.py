@@ -122,14 +122,12 @@ def phase_grid(road: AbstractRoad, wheelbase: float, period_max: float, dt: floa
     return nodes, np.asarray(sample)
 
 
+@stored_jit
 def _unit_speed_kinks(road, wheelbase, t0, t1, max_humps: int):
     # One program (compiled once per road type and bound, then loaded from the persistent
     # cache, its trace from the store) instead of some thirty one-operation programs run
     # eagerly, each looked up in the cache on a new process's first call.
     return road.kink_times(1.0, wheelbase, t0, t1, max_humps)
-
-
-_unit_speed_kinks = stored_jit(_unit_speed_kinks)
 
 
 def start_periods(road: AbstractRoad, period: np.ndarray, m_first: np.ndarray) -> np.ndarray:
