@@ -13,7 +13,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 run: $(STAMP)
-	$(PY) -m optimize.demo --out out
+	$(PY) -m jaxhump.design.demo --out out
 
 # The tests run on every core (pytest-xdist; the suite is CPU-bound and single-threaded per
 # test). The browser test of the design report needs Debian's chromium: installed here when it is

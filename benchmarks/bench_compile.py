@@ -39,7 +39,7 @@ callbacks in each lowered program, the first and second calls' times and the lar
 difference of the Poincare points from the scan as it is.
 
 `--traces-off` also runs the three processes of each problem with the store of traced
-programs switched off (`JAXHUMP_NO_TRACES=1`, `jaxhump._traces`): the warm first call then
+programs switched off (`JAXHUMP_NO_TRACES=1`, `jaxhump.numerics.traces`): the warm first call then
 traces and lowers the scan as before the store, in the same run.
 
 Run: `python benchmarks/bench_compile.py` (`--quick` for a smoke run, `--only NAME ...`,
@@ -89,7 +89,7 @@ QUICK = {
 
 
 def _solve_unit_time(vehicle, road, speed_ms, y0, t0, t1, ts, options):
-    """`jaxhump._solve.solve` in the unit time `s = (t - t0) / (t1 - t0)` of the segment.
+    """`jaxhump.numerics.solve.solve` in the unit time `s = (t - t0) / (t1 - t0)` of the segment.
 
     The scan's save times are `t0 + k/n (t1 - t0)`, k = 1..n, so in unit time they are the
     constants `k/n` and diffrax resolves its checks of them while tracing.
@@ -98,9 +98,9 @@ def _solve_unit_time(vehicle, road, speed_ms, y0, t0, t1, ts, options):
     import jax
     import jax.numpy as jnp
 
-    from jaxhump._solve import SimulationResult, _hump_period
-    from jaxhump._validation import KMH_TO_MS
-    from jaxhump._vector_field import ModelArgs, vector_field
+    from jaxhump.core.validation import KMH_TO_MS
+    from jaxhump.model.vector_field import ModelArgs, vector_field
+    from jaxhump.numerics.solve import SimulationResult, _hump_period
 
     n = ts.shape[0]
     fractions = np.arange(1, n + 1, dtype=float) / n
@@ -135,9 +135,9 @@ def _solve_pieces(vehicle, road, speed_ms, y0, t0, t1, ts, options):
     import jax
     import jax.numpy as jnp
 
-    from jaxhump._solve import SimulationResult, _hump_period
-    from jaxhump._validation import KMH_TO_MS
-    from jaxhump._vector_field import ModelArgs, vector_field
+    from jaxhump.core.validation import KMH_TO_MS
+    from jaxhump.model.vector_field import ModelArgs, vector_field
+    from jaxhump.numerics.solve import SimulationResult, _hump_period
 
     args = ModelArgs(vehicle=vehicle, road=road, speed=speed_ms, smoothing=options.smoothing)
     starts = jnp.concatenate([jnp.reshape(t0, (1,)), ts[:-1]])
@@ -171,7 +171,7 @@ def _solve_pieces(vehicle, road, speed_ms, y0, t0, t1, ts, options):
 def _use_variant(variant: str) -> None:
     import contextlib
 
-    import jaxhump._scan as scan_module
+    import jaxhump.analysis.scan as scan_module
 
     if variant == "as-is":
         return
@@ -201,7 +201,7 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
         pass
 
     import jaxhump
-    import jaxhump._scan as scan_module  # with JAX, diffrax and equinox
+    import jaxhump.analysis.scan as scan_module  # with JAX, diffrax and equinox
 
     imports = {"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0}
     import jax

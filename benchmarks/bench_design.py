@@ -37,7 +37,7 @@ import jax.numpy as jnp
 import numpy as np
 from _trees import ROOT, checkout, head, run_worker
 
-import optimize
+from jaxhump import design as optimize
 
 _WORKER = r'''
 import json, sys, time

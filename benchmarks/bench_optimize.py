@@ -32,13 +32,13 @@ import numpy as np
 from _trees import ROOT, checkout, head, run_worker
 
 import jaxhump
-import optimize
+from jaxhump import design as optimize
 
 _STEP_WORKER = r'''
 import json, sys, time
 import jax, jax.numpy as jnp, numpy as np, optax
 import jaxhump, optimize
-from optimize._search import _step_fn, start_points
+from jaxhump.design.seed_search import _step_fn, start_points
 repeat = int(sys.argv[1])
 problem = optimize.DesignProblem(v_min=20.0, v_limit=30.0, width_bounds=(0.7, 3.0),
                                  duty_bounds=(0.2, 0.8),

@@ -71,7 +71,7 @@ elif which == "comfort":
                                for v in ds.data_vars])
 elif which == "design":
     import jax.numpy as jnp
-    import optimize
+    from jaxhump import design as optimize
     problem = optimize.DesignProblem(
         initial={"width": 2.5, "duty": 0.25}, road=jaxhump.HumpRoad(h=0.03, A=0.0),
         above_weight=1.0, n_speeds=6, n_above=3, n_phases=2)

@@ -30,7 +30,7 @@ import time
 import numpy as np
 
 import jaxhump
-from jaxhump._validation import KMH_TO_MS
+from jaxhump.core.validation import KMH_TO_MS
 
 try:
     import numba

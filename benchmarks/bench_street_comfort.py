@@ -49,7 +49,7 @@ def child(n_speeds: int, dt_save: float, record: str | None, chunk: int) -> dict
     import numpy as np
 
     import jaxhump
-    from jaxhump import vehicles
+    from jaxhump.model import vehicles
 
     car = vehicles.preset("mid_size_car")
     street = jaxhump.Street.equally_spaced(jaxhump.RoundTop(h=0.075, length=3.7), 3, 60.0,
@@ -76,17 +76,17 @@ def parts() -> dict:
     import numpy as np
 
     import jaxhump
-    from jaxhump import vehicles
-    from jaxhump._comfort import METRICS, _comfort_chunk, _record_times, _window_mask
-    from jaxhump._metrics import Record
-    from jaxhump._solve import SolverOptions, solve
+    from jaxhump.comfort.comfort import METRICS, _comfort_chunk, record_times, window_mask
+    from jaxhump.comfort.metrics import Record
+    from jaxhump.model import vehicles
+    from jaxhump.numerics.solve import SolverOptions, solve
 
     car = vehicles.preset("mid_size_car")
     street = jaxhump.Street.equally_spaced(jaxhump.RoundTop(h=0.075, length=3.7), 3, 60.0,
                                            enveloping=jaxhump.MovingAverage(0.2))
     v = np.linspace(15.0, 50.0, 16) / 3.6
     dt = 1e-3
-    ts = _record_times(street, car, float(v.min()), 3.0, dt, "record")
+    ts = record_times(street, car, float(v.min()), 3.0, dt, "record")
     opts = SolverOptions().resolved(span=float(ts[-1]), max_humps=3)
     names = tuple(METRICS)
 
@@ -105,7 +105,7 @@ def parts() -> dict:
         def f(ys, ba, pa):
             def one(y, b, p, s):
                 t_in, t_out = street.crossing_times(s, car.wheelbase)
-                rec = Record(y, b, p, _window_mask(ts, t_in, t_out, "passage"), dt, 0.0)
+                rec = Record(y, b, p, window_mask(ts, t_in, t_out, "passage"), dt, 0.0)
                 return {k: METRICS[k].fn(rec) for k in keys}
             return jax.vmap(one)(ys, ba, pa, v)
         return f

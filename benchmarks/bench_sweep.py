@@ -59,7 +59,7 @@ def main() -> None:
     import distributed
 
     import jaxhump
-    from jaxhump import _sweep
+    from jaxhump.sweep import engine as _sweep
 
     grid = jaxhump.SweepGrid(speed={"start": 40.0, "stop": 70.0, "num": args.speeds},
                              width=[0.8, 0.9, 1.0, 1.2], duty=[0.45, 0.55], height=0.02)

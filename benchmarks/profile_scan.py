@@ -329,7 +329,7 @@ def main() -> None:
     import jax.numpy as jnp
 
     import jaxhump
-    from jaxhump._simulate import _max_humps
+    from jaxhump.numerics.simulate import _max_humps
 
     prob = problem(opts.quick)
     sections = set(opts.sections.split(","))

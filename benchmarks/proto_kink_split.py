@@ -39,7 +39,7 @@ import numba
 import numpy as np
 
 import jaxhump
-from jaxhump._solve import erk_coefficients
+from jaxhump.numerics.solve import erk_coefficients
 
 HERE = Path(__file__).resolve().parent
 

@@ -2,7 +2,7 @@
 
 Run by the `gen-files` plugin at every `mkdocs build` (see mkdocs.yml); nothing it writes is
 stored in the repository. So a public name added to `jaxhump/__init__.py` or
-`optimize/__init__.py`, a new subcommand, a new notebook or a new `docs/*.md` page appears in
+`jaxhump/design/__init__.py`, a new subcommand, a new notebook or a new `docs/*.md` page appears in
 the site without editing the docs.
 
 - API: the public names of each package are its `__all__` where it has one, else those its
@@ -33,7 +33,7 @@ from mkdocs.structure.files import InclusionLevel
 
 ROOT = Path(__file__).resolve().parents[1]
 DOCS = ROOT / "docs"
-PACKAGES = ("jaxhump", "optimize")
+PACKAGES = ("jaxhump", "jaxhump.design")
 # Hand-written pages with a fixed place at the top of the navigation.
 FIXED_PAGES = {"index.md": "Home", "getting-started.md": "Getting started",
                "guide.md": "User guide"}
@@ -48,7 +48,8 @@ class ApiPage:
     """One API page: the public names of one package defined in one of its modules."""
 
     package: str
-    module: str  # dotted, e.g. "jaxhump._simulate"; the package itself for names defined there
+    # dotted, e.g. "jaxhump.numerics.simulate"; the package itself for names defined there
+    module: str
     slug: str
     title: str
     names: list[str] = field(default_factory=list)
@@ -90,11 +91,12 @@ def public_names(package: str) -> list[tuple[str, str]]:
     defines or imports from its own modules (`from ._x import y as y`).
 
     Args:
-        package: "jaxhump" or "optimize".
+        package: "jaxhump" or "jaxhump.design".
 
     Returns:
         `(name, path)` pairs; `path` is the dotted path of the defining object, e.g.
-        `("simulate", "jaxhump._simulate.simulate")` or `("presets", "jaxhump._presets")`.
+        `("simulate", "jaxhump.numerics.simulate.simulate")` or
+        `("presets", "jaxhump.road.presets")`.
     """
     loaded = _griffe_package(package)
     module = importlib.import_module(package)
@@ -156,7 +158,7 @@ def write_api() -> list[tuple[str, str]]:
     for package in PACKAGES:
         pages = api_pages(package)
         summaries = _summaries(package)
-        pkg_title = _docstring_title(ROOT / package / "__init__.py", package)
+        pkg_title = _docstring_title(ROOT.joinpath(*package.split(".")) / "__init__.py", package)
         index += ["", f"## `{package}`", "", pkg_title + "."]
         for page in pages:
             path = f"api/{package}/{page.slug}.md"

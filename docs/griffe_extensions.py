@@ -29,36 +29,62 @@ class ExampleSection(griffe.Extension):
             obj.docstring.value = _EXAMPLE.sub(r"\1Examples:", obj.docstring.value)
 
 
+def _modules(pkg: griffe.Module):
+    """Every module below `pkg`, its subpackages' too."""
+    for sub in pkg.modules.values():
+        if not sub.is_alias:  # `from .model import vehicles` is not a module of its own
+            yield sub
+            yield from _modules(sub)
+
+
 def defining_path(pkg: griffe.Module, module, name: str) -> str | None:
     """The dotted path, inside `pkg`, of the object that `module.name` is at run time."""
     obj = getattr(module, name)
     if inspect.ismodule(obj):
         return obj.__name__
     owner = getattr(obj, "__module__", None)
-    candidates = [sub for sub in pkg.modules.values()
+    candidates = [sub for sub in _modules(pkg)
                   if name in sub.members and not sub.members[name].is_alias]
     candidates.sort(key=lambda sub: sub.path != owner)  # the object's own module first
     if candidates:
         return f"{candidates[0].path}.{name}"
     qualname = getattr(obj, "__qualname__", None)
-    if owner and qualname and owner.split(".")[0] == pkg.name:
+    if owner and qualname and owner.split(".")[0] == pkg.path.split(".")[0]:
         return f"{owner}.{qualname}"
     return None
 
 
 class PublicNames(griffe.Extension):
-    """Add the names of a package's `__all__` that griffe did not find as aliases."""
+    """Add the names of a package's `__all__` that griffe did not find as aliases.
+
+    `packages` are dotted paths: a subpackage (`jaxhump.design`) is handled when the package
+    that holds it is loaded.
+    """
 
     def __init__(self, packages: list[str] | None = None) -> None:
-        self.packages = set(packages or ["jaxhump", "optimize"])
+        self.packages = set(packages or ["jaxhump", "jaxhump.design"])
 
     def on_package(self, *, pkg: griffe.Module, **kwargs: Any) -> None:
-        if pkg.name not in self.packages:
-            return
-        module = importlib.import_module(pkg.name)
-        for name in getattr(module, "__all__", ()):
-            if name in pkg.members:
+        for path in sorted(self.packages):
+            head, *rest = path.split(".")
+            if head != pkg.name:
                 continue
+            sub = pkg
+            for part in rest:
+                sub = sub.modules.get(part) if sub is not None else None
+            if sub is not None:
+                self._add_aliases(sub)
+
+    @staticmethod
+    def _add_aliases(pkg: griffe.Module) -> None:
+        module = importlib.import_module(pkg.path)
+        for name in getattr(module, "__all__", ()):
+            member = pkg.members.get(name)
+            if member is not None and not (
+                    member.is_module and not member.is_alias
+                    and inspect.ismodule(getattr(module, name))
+                    and getattr(module, name).__name__ != member.path):
+                continue  # found by griffe, unless it is a module file that names another
             target = defining_path(pkg, module, name)
             if target is not None:
                 pkg.set_member(name, griffe.Alias(name, target, parent=pkg))

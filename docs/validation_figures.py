@@ -31,7 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxhump
-from jaxhump import RoundTop, Sinusoidal, Street, TandemCam, Vehicle, vehicles
+from jaxhump import RoundTop, Sinusoidal, Street, TandemCam, Vehicle
+from jaxhump.model import vehicles
 
 HERE = Path(__file__).parent
 DATA = HERE / "data"

@@ -15,7 +15,7 @@ from pathlib import Path
 import numpy as np
 
 import jaxhump
-from jaxhump import vehicles
+from jaxhump.model import vehicles
 
 ROOT = Path(__file__).resolve().parent
 DOC = ROOT / "vehicles.md"

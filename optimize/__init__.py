@@ -1,47 +1,30 @@
-"""optimize: gradient-based design of speed-control hump layouts.
+"""The design package's former name: `import optimize` gives `jaxhump.design`.
 
-Built on jaxhump, two problems: a street of standard humps (round-top, sinusoidal,
-flat-top, trapezoid: height, length, ramps, plateau, spacing) for a fleet of real vehicles
-with comfort, deterrent and pass requirements (`StreetProblem`, `design_street`), and the
-seed's periodic trapezoid (hump period width, duty ratio, optionally height) tuned so that
-the band of bad vibration leaves the legal speed range (`DesignProblem`, `design`). Both
-are searched with optax through gradients of the simulation and verified by dense scans of
-the exact model. Its command, `jaxhump optimize`,
-is registered through the `jaxhump.commands` entry point (`optimize.cli:register`).
-
-The public names are loaded on first use (PEP 562), so the command's `--help` needs no JAX.
+Its modules moved too: `optimize._street` is `jaxhump.design.street` (and the seed layout's
+`_design`, `_objective`, `_problem`, `_search`, `_verify` are `jaxhump.design.seed_*`).
+Importing a module by its old name fails with a message that names the new one.
 """
 
-import importlib
+import importlib.abc
+import sys
 
-import jaxhump  # noqa: F401  (switches on float64 before anything is traced)
-
-# Every public name, by the module that defines it.
-_EXPORTS = {
-    "._design": ("DesignReport", "design", "objective_map"),
-    "._objective": ("Objective",),
-    "._problem": ("VARIABLES", "DesignProblem", "from_box", "to_box"),
-    "._search": ("SearchResult", "search", "start_points"),
-    "._verify": ("Verification", "largest_lyapunov", "scan_metric", "verify"),
-    "._street": ("PROFILE_KINDS", "STREET_METRICS", "Requirement", "StreetProblem",
-                 "default_fleet", "fleet_for", "iso_threshold"),
-    "._street_objective": ("StreetObjective",),
-    "._street_search": ("StreetSearch", "street_search"),
-    "._street_verify": ("StreetVerification", "verification_speeds", "verify_street"),
-    "._street_design": ("StreetDesign", "design_street"),
-}
-_WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
-
-__all__ = sorted(_WHERE)
+_SEED = ("_design", "_objective", "_problem", "_search", "_verify")
 
 
-def __getattr__(name: str):
-    if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(_WHERE[name], __name__), name)
-    globals()[name] = value  # later look-ups are plain attribute reads
-    return value
+class _MovedModules(importlib.abc.MetaPathFinder):
+    """Refuses `optimize.<module>` by name, with the module's new spelling."""
+
+    def find_spec(self, fullname, path=None, target=None):
+        if not fullname.startswith("optimize."):
+            return None
+        old = fullname.split(".")[1]
+        new = "seed" + old if old in _SEED else old.lstrip("_")
+        raise ModuleNotFoundError(
+            f"{fullname} is now jaxhump.design.{new}: import that instead", name=fullname)
 
 
-def __dir__():
-    return sorted({*globals(), *__all__})
+sys.meta_path.insert(0, _MovedModules())
+
+import jaxhump.design  # noqa: E402
+
+sys.modules[__name__] = jaxhump.design

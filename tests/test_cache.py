@@ -6,7 +6,7 @@ import sys
 import textwrap
 from pathlib import Path
 
-from jaxhump._cache import cache_dir
+from jaxhump.core.cache import cache_dir
 
 _PROBE = textwrap.dedent("""
     import jax, jax.numpy as jnp

@@ -168,7 +168,7 @@ def test_usage_errors_are_one_line_too(capsys):
 
 
 def test_unexpected_exception_keeps_its_traceback(monkeypatch, capsys):
-    from jaxhump import _cli_simulate
+    from jaxhump.cli import simulate as _cli_simulate
 
     def broken(args):
         return {}["no such key"]

@@ -2,7 +2,8 @@
 
 `jaxhump --help` and every `jaxhump COMMAND --help` are answered without importing JAX,
 diffrax or pyplot; `import jaxhump` (even with every public name loaded) imports neither the
-design package `optimize` nor `matplotlib.pyplot`; and no jaxhump module names `optimize`.
+design package `jaxhump.design` (once `optimize`) nor `matplotlib.pyplot`; and no jaxhump
+module below the design package imports it.
 """
 
 import ast
@@ -61,7 +62,7 @@ import sys
 import jaxhump
 names = [getattr(jaxhump, n) for n in jaxhump.__all__]  # load every public name
 import jax.numpy as jnp
-print(sorted(m for m in ("optimize", "matplotlib.pyplot") if m in sys.modules),
+print(sorted(m for m in ("optimize", "jaxhump.design", "matplotlib.pyplot") if m in sys.modules),
       jnp.zeros(1).dtype)
 """
     assert _python(code) == "[] float64"
@@ -72,7 +73,10 @@ def test_float64_also_when_jax_is_imported_first():
 
 
 def test_no_jaxhump_module_imports_optimize():
-    for path in ROOT.glob("*.py"):
+    """Below the design package, nothing imports it, by its old name or its new one."""
+    for path in ROOT.rglob("*.py"):
+        if path.relative_to(ROOT).parts[0] == "design":
+            continue
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.Import):
                 names = [a.name for a in node.names]
@@ -80,12 +84,13 @@ def test_no_jaxhump_module_imports_optimize():
                 names = [node.module or ""]
             else:
                 continue
-            assert not any(n.split(".")[0] == "optimize" for n in names), path.name
+            assert not any(n.split(".")[0] == "optimize" or n.startswith("jaxhump.design")
+                           for n in names), path.name
 
 
 def test_optimize_command_comes_from_its_entry_point():
     found = importlib.metadata.entry_points(group="jaxhump.commands")
-    assert {ep.name: ep.value for ep in found}["optimize"] == "optimize.cli:register"
+    assert {ep.name: ep.value for ep in found}["optimize"] == "jaxhump.design.cli:register"
 
 
 def test_console_script_version():
@@ -96,7 +101,9 @@ def test_console_script_version():
 
 
 def test_comfort_choices_match_the_library():
-    from jaxhump import _cli_comfort, _comfort, _presets
+    from jaxhump.cli import comfort as _cli_comfort
+    from jaxhump.comfort import comfort as _comfort
+    from jaxhump.road import presets as _presets
 
     assert list(_cli_comfort.METRIC_NAMES) == list(_comfort.METRICS)
     assert list(_cli_comfort.WINDOW_NAMES) == list(_comfort.WINDOWS)

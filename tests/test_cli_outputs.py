@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from jaxhump._outputs import MANIFEST, OutputSet
+from jaxhump.cli.outputs import MANIFEST, OutputSet
 
 
 def _write(outs, **files):
@@ -114,7 +114,7 @@ def test_a_name_that_is_a_folder_there(tmp_path):
 
 def test_a_folder_that_refuses_the_probe_file(tmp_path, monkeypatch):
     # What a read-only folder does for a normal user, simulated so that it holds for root too.
-    import jaxhump._outputs as outputs
+    import jaxhump.cli.outputs as outputs
 
     def refuse(**kw):
         raise PermissionError(13, "Permission denied")

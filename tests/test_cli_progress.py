@@ -4,8 +4,8 @@ import io
 
 import pytest
 
-from jaxhump import _progress
-from jaxhump._progress import progress, set_quiet
+from jaxhump.core import progress as _progress
+from jaxhump.core.progress import progress, set_quiet
 
 
 class _Terminal(io.StringIO):

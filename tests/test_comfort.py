@@ -71,9 +71,9 @@ def test_passage_windows_and_rest_before_the_zone(passage40):
 
 def test_zone_length_rounds_up_to_whole_periods():
     road = jaxhump.HumpRoad(s1=0.4, s2=0.6)
-    assert jaxhump._comfort._zone_humps(road, None, 2.5) == 3.0
-    assert jaxhump._comfort._zone_humps(road, None, 3.0) == 3.0
-    assert jaxhump._comfort._zone_humps(road, 4, None) == 4.0
+    assert jaxhump.comfort.comfort._zone_humps(road, None, 2.5) == 3.0
+    assert jaxhump.comfort.comfort._zone_humps(road, None, 3.0) == 3.0
+    assert jaxhump.comfort.comfort._zone_humps(road, 4, None) == 4.0
 
 
 @pytest.fixture(scope="module")
@@ -217,7 +217,7 @@ def test_gradient_of_weighted_rms_wrt_layout_matches_central_differences():
 
 
 def test_comfort_dataset_carries_the_registry_names_and_cf_attributes(small_scan):
-    assert set(small_scan.data_vars) == set(jaxhump._comfort.METRICS)
+    assert set(small_scan.data_vars) == set(jaxhump.comfort.comfort.METRICS)
     assert small_scan.speed.attrs == jaxhump.SPEED_ATTRS
     for name, var in small_scan.data_vars.items():
         assert var.attrs["units"] == jaxhump.METRICS[name].units
@@ -231,7 +231,7 @@ def test_own_passage_records_match_the_shared_record_on_a_street():
     # command, so that one compilation serves both): every metric of the "passage" window
     # from each speed's own short record equals the one from the shared record from t = 0
     # (the reference) to the solver's tolerance, at three speeds.
-    car = jaxhump.vehicles.preset("mid_size_car")
+    car = jaxhump.model.vehicles.preset("mid_size_car")
     street = jaxhump.Street.equally_spaced(jaxhump.RoundTop(0.075, 3.7), 2, 8.0, first_at=5.0,
                                            enveloping=jaxhump.MovingAverage(0.2))
     kw = dict(t_on=0.0, dt_save=0.002, chunk=2, progress=False)
@@ -241,5 +241,5 @@ def test_own_passage_records_match_the_shared_record_on_a_street():
     assert own.attrs["record"] == "own passage" and ref.attrs["record"] == "shared from t = 0"
     for name in own.data_vars:
         np.testing.assert_allclose(own[name].values, ref[name].values, rtol=1e-6, err_msg=name)
-    first, n = jaxhump._comfort.passage_samples(street, car, np.array(speeds) / 3.6, 0.002)
+    first, n = jaxhump.comfort.comfort.passage_samples(street, car, np.array(speeds) / 3.6, 0.002)
     assert n < own.attrs["t_end_s"] / 0.002 and first.max() > 0   # shorter, later start

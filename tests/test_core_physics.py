@@ -61,8 +61,8 @@ def test_seed_initial_condition_is_eq14():
 def test_set_up_on_the_host_has_jaxs_bits(cars):
     # scan_speeds reads the vehicle and road in NumPy (`on_host`) for its set-up: the same
     # bits as JAX's eager operations, the seed state's arcsine left to XLA.
-    from jaxhump import vehicles
-    from jaxhump._validation import on_host
+    from jaxhump.core.validation import on_host
+    from jaxhump.model import vehicles
 
     rng = np.random.default_rng(7)
     cars = [vehicles.preset(n) for n in vehicles.PRESETS] if cars == "presets" else [
@@ -272,7 +272,7 @@ POWER_BASES = np.geomspace(1e-4, 0.5, 97)
 @pytest.mark.parametrize("p", [0.0, 0.125, 0.25, 0.5, 1.0, 1.25, 1.5, 1.75, 2.0, 2.625, 3.0,
                                1.3, 0.8, -0.125, 3.25])
 def test_springs_power_is_within_a_few_ulp_of_the_long_double_power(p, denominator):
-    from jaxhump._vector_field import _power
+    from jaxhump.model.vector_field import _power
 
     y = np.asarray(_power(jnp.asarray(POWER_BASES), jnp.asarray(p), denominator))
     ref = POWER_BASES.astype(np.longdouble) ** np.longdouble(p)
@@ -284,7 +284,7 @@ def test_springs_power_is_within_a_few_ulp_of_the_long_double_power(p, denominat
 
 
 def test_springs_quarter_powers_are_taken_from_square_roots():
-    from jaxhump._vector_field import _power
+    from jaxhump.model.vector_field import _power
 
     a = jnp.asarray(POWER_BASES)
     s = jnp.sqrt(a)
@@ -296,7 +296,7 @@ def test_springs_quarter_powers_are_taken_from_square_roots():
 
 
 def test_springs_power_is_the_same_to_the_bit_traced_constant_or_batched():
-    from jaxhump._vector_field import _power
+    from jaxhump.model.vector_field import _power
 
     a = jnp.asarray(POWER_BASES)
     for p in (1.25, 1.3):
@@ -317,7 +317,7 @@ def test_springs_power_is_the_same_to_the_bit_traced_constant_or_batched():
 
 @pytest.mark.parametrize("p", [1.25, 1.5, 1.3])
 def test_springs_power_derivatives_are_those_of_the_power(p):
-    from jaxhump._vector_field import _power
+    from jaxhump.model.vector_field import _power
 
     a = jnp.asarray(POWER_BASES)
 
@@ -480,7 +480,7 @@ def test_rounded_road_is_smooth_in_layout():
 
 @pytest.mark.parametrize("rear_wheel", ["lag", "seed"])
 def test_corner_times_given_to_the_controller_cover_both_wheels(rear_wheel):
-    from jaxhump._road import hump_count_bound
+    from jaxhump.road.abstract import hump_count_bound
 
     road = jaxhump.HumpRoad(s1=0.4, s2=0.4, t_on=0.1, rear_wheel=rear_wheel)
     # t1 such that a list that reaches only one wheelbase ahead would miss a hump.

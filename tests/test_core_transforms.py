@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import jaxhump
-import jaxhump._simulate as simulate_module
+import jaxhump.numerics.simulate as simulate_module
 
 T_END = 0.5
 TS = np.linspace(0.0, T_END, 51)

@@ -11,14 +11,14 @@ import numpy as np
 import pytest
 
 import jaxhump
-import optimize
+from jaxhump import design as optimize
 from jaxhump.cli import main as cli_main
 
 
 def _linear_car():
     # The small car without its switches (bilateral tyres, no travel stops): linear springs
     # and symmetric dampers, so its response is proportional to the hump height.
-    return jaxhump.vehicles.preset("small_car", unilateral_tyres=False, travel_stops=False)
+    return jaxhump.model.vehicles.preset("small_car", unilateral_tyres=False, travel_stops=False)
 
 
 def _small(profile="sinusoidal", **kw):
@@ -228,7 +228,7 @@ def test_cli_street_errors_are_one_line(tmp_path, capsys):
 
 
 def test_cli_spec_builds_the_problem(tmp_path):
-    from optimize.cli import street_problem_from_args
+    from jaxhump.design.cli import street_problem_from_args
 
     spec = tmp_path / "street.toml"
     spec.write_text(
@@ -272,6 +272,6 @@ def test_seed_width_duty_search_follows_narrow_layouts():
     assert np.all(res.history["x"] >= lo) and np.all(res.history["x"] <= hi)
     args = _parse(["optimize", "--v-min", "20", "--v-limit", "30", "--width-bounds", "0.5",
                    "3.0", "--duty-bounds", "0.2", "0.8"])
-    from optimize.cli import problem_from_args
+    from jaxhump.design.cli import problem_from_args
 
     assert problem_from_args(args)[0].corner_width == pytest.approx(0.025)

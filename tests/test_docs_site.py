@@ -2,7 +2,7 @@
 
 One strict `mkdocs build` into a temporary folder (any warning fails it: a broken link, an
 unresolved API reference, a page left out of the navigation, a README section that moved),
-then checks on the built HTML: every public name of `jaxhump` and `optimize` has an entry in
+then checks on the built HTML: every public name of `jaxhump` and `jaxhump.design` has an entry in
 the API pages, every `docs/**/*.md` page is in the navigation, the home page carries the
 README's introduction, and each notebook page shows the figures stored in the notebook.
 """
@@ -26,7 +26,7 @@ for _module in ("mkdocs", "material", "mkdocstrings_handlers.python", "mkdocs_ge
     pytest.importorskip(_module, reason=f"{_module} is not installed (pip install -e .[docs])")
 
 ROOT = Path(__file__).resolve().parents[1]
-PACKAGES = ("jaxhump", "optimize")
+PACKAGES = ("jaxhump", "jaxhump.design")
 
 
 @pytest.fixture(scope="module")
@@ -49,7 +49,7 @@ def _public_names(package: str) -> list[str]:
     module = importlib.import_module(package)
     if hasattr(module, "__all__"):
         return list(module.__all__)
-    tree = ast.parse((ROOT / package / "__init__.py").read_text())
+    tree = ast.parse((ROOT.joinpath(*package.split(".")) / "__init__.py").read_text())
     names: list[str] = []
     for node in tree.body:
         if isinstance(node, ast.ImportFrom):

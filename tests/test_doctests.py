@@ -1,4 +1,4 @@
-"""The docstring examples of jaxhump and optimize run, as optax runs its doctests."""
+"""The docstring examples of jaxhump (its design package too) run, as optax runs its doctests."""
 
 import doctest
 import importlib
@@ -8,15 +8,15 @@ import numpy as np
 import pytest
 
 import jaxhump
-import optimize
+from jaxhump import design as optimize
 
 
 def _modules():
-    names = []
-    for package in (jaxhump, optimize):
-        names.append(package.__name__)
-        names += [m.name for m in pkgutil.iter_modules(package.__path__, package.__name__ + ".")]
-    return names
+    """Every module of the package, subpackages' too; not `jaxhump.vehicles` (another name of
+    `jaxhump.model.vehicles`) nor `python -m` entry modules."""
+    walked = pkgutil.walk_packages(jaxhump.__path__, "jaxhump.")
+    return ["jaxhump"] + [m.name for m in walked
+                         if m.name != "jaxhump.vehicles" and not m.name.endswith(".__main__")]
 
 
 @pytest.mark.parametrize("name", _modules())

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import jaxhump
-from jaxhump._iso2631 import WEIGHTINGS
+from jaxhump.comfort.iso2631 import WEIGHTINGS
 
 
 def standard_magnitude(f, c):

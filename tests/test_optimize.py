@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 import jaxhump
-import optimize
+from jaxhump import design as optimize
 from jaxhump.cli import main as cli_main
 
 

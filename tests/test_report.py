@@ -19,8 +19,13 @@ import sys
 import numpy as np
 import pytest
 
-from optimize._plots import _fleet_figure, _profile_figure, plot_fleet_metric, plot_profile_to_scale
-from optimize._report import CSP, write_report
+from jaxhump.design.plots import (
+    _fleet_figure,
+    _profile_figure,
+    plot_fleet_metric,
+    plot_profile_to_scale,
+)
+from jaxhump.design.report import CSP, write_report
 
 G_UNIT = "g"
 METRIC = "peak seat acceleration"

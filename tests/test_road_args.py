@@ -11,8 +11,8 @@ import numpy as np
 import pytest
 
 import jaxhump
-from jaxhump import vehicles
 from jaxhump.cli import add_param_arguments, add_road_arguments, main, road_from_args
+from jaxhump.model import vehicles
 
 
 def _args(argv):

@@ -8,7 +8,7 @@ import pytest
 import xarray as xr
 
 import jaxhump
-from jaxhump._cli_scan import speed_range
+from jaxhump.cli.scan import speed_range
 
 # The settings of `jaxhump scan --v-min 50 --v-max 50.4 --step 0.2 --t-end 1.5
 # --t-transient 0.5 --chunk-size 2`, so that tests/test_cli_scan.py reuses the compilation.
@@ -156,7 +156,7 @@ def test_lyapunov_option_matches_direct_call(scan, model):
 
 
 def test_interrupted_scan_keeps_finished_chunks(scan, model, monkeypatch):
-    import jaxhump._scan as scan_module
+    import jaxhump.analysis.scan as scan_module
 
     real_chunk = scan_module._scan_chunk
     calls = []

@@ -10,8 +10,8 @@ import pytest
 from _probes import COMPILER_LOG, run_probe
 
 import jaxhump
-import jaxhump._scan as scan_module
-from jaxhump._cli_scan import speed_range
+import jaxhump.analysis.scan as scan_module
+from jaxhump.cli.scan import speed_range
 
 # tests/test_scan.py's protocol, so that the compiled program is shared with it. Its counts
 # (7 transient segments, 14 recorded periods) are not powers of two: both are padded.

@@ -17,7 +17,7 @@ import pytest
 from test_core_reference import SEED_ROAD, TABLE1, reference_solution
 
 import jaxhump
-from jaxhump._scan_fixed import phase_grid
+from jaxhump.numerics.scan_fixed import phase_grid
 
 SPEEDS = [47.6, 63.0]
 PROTOCOL = dict(t_end=2.0, t_transient=0.8, x0="seed", progress=False, classify=False)
@@ -181,7 +181,7 @@ SHARDED = textwrap.dedent("""
     import json
     import numpy as np
     import jax, jaxhump
-    import jaxhump._scan as scan_module
+    import jaxhump.analysis.scan as scan_module
 
     kw = dict(t_end=1.2, t_transient=0.4, x0="seed", progress=False, classify=False,
               chunk_size=3, options=jaxhump.SolverOptions(loop="scan", dt=1e-3))

@@ -19,8 +19,8 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import jaxhump
-from jaxhump import vehicles
-from jaxhump._suspension import damper_force, stop_energy, stop_force, tyre_contact_force
+from jaxhump.model import vehicles
+from jaxhump.model.suspension import damper_force, stop_energy, stop_force, tyre_contact_force
 
 DATA = Path(__file__).resolve().parent / "data"
 FLAT = jaxhump.HumpRoad(h=0.0, A=0.0)
@@ -35,7 +35,7 @@ def test_default_vehicle_trajectories_are_pinned_bit_for_bit():
     # RK4 run moved by 2e-16 m (3e-16 m the second time) and the adaptive runs by up to
     # 1.3e-7 m (1.1e-7 m), inside their tolerance (the step controller's choices follow the
     # last bits). Computed again when the pitch angle's sine and cosine came from
-    # `jaxhump._trig.sincos` (within 1.5 ulp of libm's): the runs from equilibrium, RK4 and
+    # `jaxhump.core.trig.sincos` (within 1.5 ulp of libm's): the runs from equilibrium, RK4 and
     # adaptive, kept every bit; the seed's start moved by 7.2e-9 (in a rate; 8e-14 m in
     # x_b) and the smoothed run by 4.7e-8 (1.6e-10 m in x_b). And again when the road's
     # roughness sine did too: the RK4 run by 6e-17, the adaptive ones by up to 7.0e-8

@@ -12,8 +12,8 @@ import pytest
 import xarray as xr
 
 import jaxhump
-from jaxhump import _sweep
 from jaxhump.cli import main as cli_main
+from jaxhump.sweep import engine as _sweep
 
 SETTINGS = jaxhump.SweepSettings(t_end=0.4, t_transient=0.2, dt_save=2e-3, dt=1e-3)
 CHUNK = 4

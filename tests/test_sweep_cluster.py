@@ -11,7 +11,7 @@ import pytest
 import xarray as xr
 
 import jaxhump
-from jaxhump import _sweep
+from jaxhump.sweep import engine as _sweep
 
 distributed = pytest.importorskip("distributed")
 

@@ -22,8 +22,8 @@ import pytest
 import xarray as xr
 
 import jaxhump
-from jaxhump import _sweep_store
 from jaxhump.cli import main as cli_main
+from jaxhump.sweep import store as _sweep_store
 
 SETTINGS = jaxhump.SweepSettings(t_end=0.4, t_transient=0.2, dt_save=2e-3, dt=1e-3)
 CHUNK = 4
@@ -285,11 +285,11 @@ def test_bad_sweep_input_is_one_line_before_any_work(tmp_path, capsys, extra, co
     args = [a for a in CLI_ARGS if a not in ("45,50,55,60",)]
     args.remove("--speed")
     out = tmp_path / "s.zarr"
-    traces = jaxhump._sweep.trace_count()
+    traces = jaxhump.sweep.engine.trace_count()
     assert cli_main(args + extra + ["--out", str(out)]) == code
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err, err
-    assert jaxhump._sweep.trace_count() == traces
+    assert jaxhump.sweep.engine.trace_count() == traces
     assert list(tmp_path.iterdir()) == []  # no store, no leftover
 
 
@@ -302,7 +302,7 @@ def test_bad_out_paths_are_one_line_before_any_work(tmp_path, capsys, monkeypatc
         ro.mkdir()
         ro.chmod(0o555)
         cases.append((ro / "s.zarr", "Permission denied"))
-    traces = jaxhump._sweep.trace_count()
+    traces = jaxhump.sweep.engine.trace_count()
     for out, words in cases:
         assert cli_main(CLI_ARGS + ["--out", str(out)]) == 2
         err = capsys.readouterr().err
@@ -321,7 +321,7 @@ def test_bad_out_paths_are_one_line_before_any_work(tmp_path, capsys, monkeypatc
     assert cli_main(with_plot + ["--out", str(tmp_path / "s.zarr"), "--plot",
                                  str(afile / "m.png")]) == 2
     assert "lies under" in capsys.readouterr().err
-    assert jaxhump._sweep.trace_count() == traces
+    assert jaxhump.sweep.engine.trace_count() == traces
     assert sorted(p.name for p in tmp_path.iterdir()) == sorted(
         ["f"] + (["ro"] if os.geteuid() != 0 else []))
 

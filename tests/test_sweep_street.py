@@ -15,11 +15,12 @@ import pytest
 import xarray as xr
 
 import jaxhump
-from jaxhump import _sweep, _sweep_store
-from jaxhump._metrics import METRICS
 from jaxhump.cli import main as cli_main
+from jaxhump.comfort.metrics import METRICS
+from jaxhump.sweep import engine as _sweep
+from jaxhump.sweep import store as _sweep_store
 
-VEHICLE = jaxhump.vehicles.preset("mid_size_car")
+VEHICLE = jaxhump.model.vehicles.preset("mid_size_car")
 STREET = jaxhump.Street.equally_spaced(jaxhump.RoundTop(), 2, 9.0, first_at=1.0)
 METRIC_NAMES = ("rms_body_acc", "wk_rms", "vdv", "peak_body_acc", "p2p_disp")
 SETTINGS = jaxhump.SweepSettings(metrics=METRIC_NAMES, t_settle=0.3, dt=1e-3, dt_save=2e-3)
@@ -189,7 +190,7 @@ def test_bad_street_options_are_one_line_before_any_work(tmp_path, capsys, extra
 
 
 def test_sweep_metrics_are_the_registry_and_old_names_point_to_it():
-    assert set(jaxhump._sweep.SWEEP_METRICS) == set(METRICS)
+    assert set(jaxhump.sweep.engine.SWEEP_METRICS) == set(METRICS)
     assert "p2p_disp" in METRICS and METRICS["p2p_disp"].units == "m"
     with pytest.raises(ValueError, match="'rms_acc' is called 'rms_body_acc'"):
         jaxhump.SweepSettings(metrics=("rms_acc",))
@@ -244,7 +245,7 @@ def test_a_version_2_store_is_read_under_the_registry_names_but_not_resumed(tmp_
 
 
 def test_map_chunked_pads_every_call_to_a_multiple_as_a_sweep_block_needs():
-    from jaxhump._batch import map_chunked
+    from jaxhump.numerics.batch import map_chunked
 
     shapes = []
 

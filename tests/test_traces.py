@@ -1,4 +1,4 @@
-"""Traced programs kept on disk (`jaxhump._traces`): a new process skips the scan's trace,
+"""Traced programs kept on disk (`jaxhump.numerics.traces`): a new process skips the scan's trace,
 with the same answers bit for bit; keys that tell apart what changes a trace; damaged
 entries refused; everything the key cannot pin traced as usual."""
 
@@ -13,14 +13,14 @@ import pytest
 from _probes import COMPILER_LOG, run_probe
 
 import jaxhump
-from jaxhump import _traces
-from jaxhump._traces import _fingerprint, _NotStorable, stored_jit
-from jaxhump._vector_field import ModelArgs, vector_field
+from jaxhump.model.vector_field import ModelArgs, vector_field
+from jaxhump.numerics import traces as _traces
+from jaxhump.numerics.traces import _fingerprint, _NotStorable, stored_jit
 
 _PROBE = COMPILER_LOG + textwrap.dedent("""
     import json
     import jaxhump
-    import jaxhump._scan_fixed as fixed
+    import jaxhump.numerics.scan_fixed as fixed
 
     traced = []
     real_chunk = fixed._chunk

@@ -1,11 +1,11 @@
-"""`jaxhump._trig`: the vectorisable sine and cosine against libm, and the fence's identity."""
+"""`jaxhump.core.trig`: the vectorisable sine and cosine against libm, and the fence's identity."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from jaxhump._trig import computed_once, sincos
+from jaxhump.core.trig import computed_once, sincos
 
 
 def _ulps(got, x, fn):

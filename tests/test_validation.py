@@ -30,10 +30,11 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 
 import jaxhump
-import optimize._problem
-from jaxhump._params_io import params_from_args
-from jaxhump._validation import check_int, check_real, check_speeds, to_real
+import jaxhump.design.seed_problem
+from jaxhump import design as optimize
 from jaxhump.cli import main as cli_main
+from jaxhump.cli.params import params_from_args
+from jaxhump.core.validation import check_int, check_real, check_speeds, to_real
 
 # ---------------------------------------------------------------- compilation counter
 # XLA compilations in this process, counted from JAX's monitoring events. A check that
@@ -339,7 +340,7 @@ def test_batches_are_stacked_from_checked_single_vehicles():
     f1 = jax.vmap(lambda v: v.static_deflections().f1)(fleet)
     np.testing.assert_array_equal(f1, [c.static_deflections().f1 for c in cars])
     # optimize's fleet is the same stack.
-    same = optimize._problem.stack_vehicles(cars)
+    same = jaxhump.design.seed_problem.stack_vehicles(cars)
     np.testing.assert_array_equal(same.k_f1, fleet.k_f1)
     # A field of a batch is changed with tree_at; dataclasses.replace would call the
     # constructor, which describes one vehicle.

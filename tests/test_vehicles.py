@@ -16,7 +16,7 @@ import pytest
 import scipy.linalg
 
 import jaxhump
-from jaxhump import vehicles
+from jaxhump.model import vehicles
 
 REALISTIC = ("small_car", "mid_size_car", "van")
 ROOT = Path(__file__).resolve().parents[1]
@@ -235,7 +235,7 @@ def test_docs_table_is_current():
 
 
 def test_cli_listing(capsys):
-    from jaxhump import _cli_vehicles
+    from jaxhump.cli import vehicles as _cli_vehicles
 
     parser = argparse.ArgumentParser()
     _cli_vehicles.register(parser.add_subparsers())

@@ -1,0 +1,2 @@
+"""Dynamics of speed scans: Poincare sections and spectra, motion classification, Lyapunov
+exponents and the speed scan itself. Imports the layers below and `comfort`'s metrics."""

@@ -1,0 +1,2 @@
+"""Helpers every layer uses: input validation, progress, vectorised trigonometry, the
+compilation cache and the reading of files. Imports nothing else of jaxhump."""

@@ -1,0 +1,232 @@
+"""A whole street design: search, exact verification of both designs, figures, report."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import time
+
+import numpy as np
+
+import jaxhump
+from jaxhump import check_int, check_real
+
+from .street import StreetProblem, describe_enveloping
+from .street_objective import StreetObjective
+from .street_search import StreetSearch, street_search
+from .street_verify import StreetVerification, record_length, verification_speeds, verify_street
+
+__all__ = ["STREET_FILES", "StreetDesign", "design_street"]
+
+#: The files of a street design, written together into its folder.
+STREET_FILES = ("design.json", "history.npz", "metric_vs_speed.png", "profile.png",
+                "search_history.png", "report.html")
+
+
+@dataclasses.dataclass
+class StreetDesign:
+    """Everything a street design produced; `summary` is what `design.json` holds.
+
+    `summary` (the `design.json` schema; keys may be added, none removed or renamed):
+
+    ```
+    {"problem": {"street": {"profile", "n_humps", "spacing_m", "params", ...},
+                 "target_kmh": float,
+                 "fleet": [{"vehicle", "role", "metric", "unit", "threshold",
+                            "speeds_kmh": [lo, hi], ...}],
+                 "between_humps": {...}},
+     "initial":   {"layout": {name: value}, "units": {name: unit}},
+     "optimised": {"layout": {...}, "units": {...}},
+     "requirements": [{"vehicle", "role", "metric", "unit", "threshold",
+                       "initial", "optimised", "at_kmh", "met", "met_initial",
+                       "at_kmh_initial", "objective_initial", "objective_optimised",
+                       "multiplier", ["pass_speed_kmh", "pass_speed_kmh_initial"]}],
+     "street_constraints": [{"name": "between humps", "unit": "km/h", "limit", "initial",
+                             "optimised", "met", "met_initial"}],
+     "terms": {"names": [...], "initial": [...], "optimised": [...]},
+     "verdict": {"all_met": bool, "all_met_initial": bool, "summary": str},
+     "search": {"steps", "wall_s", "converged", "best_step", "rho", "rejected_steps"},
+     "verification": {"speeds_kmh": [...], "wall_s", "model": str,
+                      "metrics": {vehicle: {metric: {"initial": [...],
+                                                      "optimised": [...]}}}},
+     "jaxhump_version": str}
+    ```
+
+    In `requirements`, `initial` and `optimised` are the verified (exact model) worst
+    values over the requirement's speeds (largest for comfort and pass, smallest for
+    deterrent) at `at_kmh`; `objective_*` the objective's smoothed normalised constraint
+    `c` (<= 0 is met) at the same designs.
+    """
+
+    problem: StreetProblem
+    result: StreetSearch
+    before: StreetVerification
+    after: StreetVerification
+    summary: dict
+    files: list
+
+
+def _requirements(problem, before, after, c0, c1, lam) -> list:
+    rows = []
+    for j, req in enumerate(problem.fleet):
+        b, a = before.requirements[j], after.requirements[j]
+        row = {"vehicle": req.vehicle, "role": req.role, "metric": req.metric,
+               "unit": req.unit, "threshold": req.threshold_value,
+               "threshold_label": req.threshold if isinstance(req.threshold, str) else None,
+               "speeds_kmh": [float(v) for v in req.speeds_kmh],
+               "initial": b["value"], "optimised": a["value"], "at_kmh": a["at_kmh"],
+               "at_kmh_initial": b["at_kmh"], "met": a["met"], "met_initial": b["met"],
+               "objective_initial": float(c0[j]), "objective_optimised": float(c1[j]),
+               "multiplier": float(lam[j])}
+        if req.role == "pass":
+            row["pass_speed_kmh"] = a["pass_speed_kmh"]
+            row["pass_speed_kmh_initial"] = b["pass_speed_kmh"]
+        rows.append(row)
+    return rows
+
+
+def _verdict(problem, rows, street_rows) -> str:
+    unmet = [f"{r['vehicle']} {r['role']} ({r['metric']} {r['optimised']:.3g} "
+             f"{'<' if r['role'] == 'deterrent' else '>'} {r['threshold']:.3g} {r['unit']} at "
+             f"{r['at_kmh']:g} km/h)" for r in rows if not r["met"]]
+    unmet += [f"{s['name']} ({s['optimised']:.1f} > {s['limit']:.1f} km/h)"
+              for s in street_rows if not s["met"]]
+    n = len(rows) + len(street_rows)
+    if not unmet:
+        return (f"all {n} requirements are met by the optimised design (exact model, dense "
+                f"speed scan)")
+    return (f"{n - len(unmet)} of {n} requirements are met; NOT met: " + "; ".join(unmet))
+
+
+def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: int = 8,
+                  learning_rate: float = 0.1, step_kmh: float = 1.0,
+                  progress: bool = True, out_option: str = "out_dir") -> StreetDesign:
+    """Search, verify, plot and report a street design into `out_dir`.
+
+    Writes `design.json` (see `StreetDesign` for its schema), `history.npz` (every search
+    step), `metric_vs_speed.png` (each vehicle's metric against speed, initial and
+    optimised, thresholds and target marked), `profile.png` (both humps to scale),
+    `search_history.png` and `report.html` (one self-contained page), all together once all
+    exist (`jaxhump.OutputSet`).
+
+    Args:
+        problem: the street problem.
+        out_dir: the output folder (created with its parents).
+        steps, inner, learning_rate: the search (see `street_search`).
+        step_kmh: speed spacing of the verification scans, km/h.
+        progress: show progress bars (on a terminal).
+        out_option: how errors name the output folder (the command line's `--out`).
+
+    Returns:
+        `StreetDesign`.
+
+    Example:
+        >>> import tempfile
+        >>> from jaxhump import design
+        >>> p = design.StreetProblem("round-top", 30.0, design=("spacing",))
+        >>> rep = design.design_street(p, tempfile.mkdtemp(), steps=1, inner=1,
+        ...                              step_kmh=10.0, progress=False)  # doctest: +SKIP
+        >>> rep.summary["verdict"]["all_met"] in (True, False)           # doctest: +SKIP
+        True
+    """
+    if not isinstance(problem, StreetProblem):
+        raise TypeError(f"problem must be a jaxhump.design.StreetProblem, got "
+                        f"{type(problem).__name__}")
+    check_int("steps", steps, 0)
+    check_int("inner", inner, 1)
+    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
+    speeds = verification_speeds(problem, step_kmh)
+    if speeds.size > 2000:
+        raise ValueError(f"step_kmh = {step_kmh:g} km/h gives {speeds.size} verification "
+                         f"speeds; the accepted range is step_kmh >= "
+                         f"{(speeds[-1] - speeds[0]) / 2000:.3g} km/h")
+    outs = jaxhump.OutputSet(out_dir, STREET_FILES, kind="optimize street",
+                             option=out_option)
+    with outs:
+        rep = _design(problem, outs, speeds, steps=steps, inner=inner,
+                      learning_rate=learning_rate, progress=progress)
+    rep.files = list(outs.files)
+    return rep
+
+
+def _design(problem, outs, speeds, *, steps, inner, learning_rate, progress) -> StreetDesign:
+    from .plots import plot_fleet_metric, plot_profile_to_scale
+    from .report import write_report
+    from .street_plots import plot_street_history
+
+    obj = StreetObjective(problem)
+    result = street_search(problem, steps=steps, inner=inner, learning_rate=learning_rate,
+                           objective=obj, progress=progress)
+    h = result.history
+    np.savez(outs.path("history.npz"), **h, names=np.array(problem.names),
+             constraint_names=np.array(obj.constraint_names))
+    x0, x1 = result.initial_x, result.best_x
+    t0 = time.perf_counter()
+    record = record_length(problem, [x0, x1], float(speeds.min()))
+    before = verify_street(problem, x0, speeds_kmh=speeds, record_s=record,
+                           progress=progress, desc="verify initial")
+    after = verify_street(problem, x1, speeds_kmh=speeds, record_s=record,
+                          progress=progress, desc="verify optimised")
+    wall_verify = time.perf_counter() - t0
+    c0, c1 = h["constraints"][0], h["constraints"][result.best_step]
+    lam = h["multipliers"][-1]
+    rows = _requirements(problem, before, after, c0, c1, lam)
+    street_rows = [{"name": "between humps", "unit": "km/h", "limit": problem.between_kmh,
+                    "initial": before.between_kmh, "optimised": after.between_kmh,
+                    "met": after.between_met, "met_initial": before.between_met,
+                    "multiplier": float(lam[-1])}]
+    all_met = after.all_met
+    units = problem.units
+    term_names = [f"{r.vehicle} {r.role}" for r in problem.fleet] + ["humps per 100 m"]
+    summary = {
+        "problem": problem.to_json(),
+        "initial": {"layout": problem.layout(x0), "units": units},
+        "optimised": {"layout": problem.layout(x1), "units": units},
+        "requirements": rows,
+        "street_constraints": street_rows,
+        "terms": {"names": term_names,
+                  "initial": [float(t) for t in h["terms"][0]],
+                  "optimised": [float(t) for t in h["terms"][result.best_step]],
+                  "objective_initial": float(h["objective"][0]),
+                  "objective_optimised": float(h["objective"][result.best_step])},
+        "verdict": {"all_met": bool(all_met), "all_met_initial": bool(before.all_met),
+                    "summary": _verdict(problem, rows, street_rows)},
+        "search": {"steps": int(h["objective"].shape[0] - 1), "wall_s": float(result.wall_s),
+                   "converged": bool(result.converged), "best_step": int(result.best_step),
+                   "rho": float(h["rho"][-1]), "interrupted": bool(result.interrupted),
+                   "rejected_steps": int((~h["accepted"]).sum()),
+                   "method": "augmented Lagrangian (PHR) around optax Adam, forward-mode "
+                             "gradients through fixed-step RK4"},
+        "verification": {
+            "speeds_kmh": [float(v) for v in speeds], "wall_s": float(wall_verify),
+            "model": f"exact (no smoothing), adaptive Dopri8 rtol 1e-8, "
+                     f"{problem.verify_humps} hump(s) at the design spacing, enveloping "
+                     f"{describe_enveloping(problem.enveloping)}",
+            "metrics": {name: {m: {"initial": [float(v) for v in before.metrics[name][m]],
+                                   "optimised": [float(v) for v in after.metrics[name][m]]}
+                               for m in before.metrics[name]}
+                        for name in problem.vehicle_names}},
+        "jaxhump_version": jaxhump.__version__,
+    }
+    outs.path("design.json").write_text(json.dumps(summary, indent=2))
+    curves = {}
+    for req in problem.fleet:
+        # One curve per vehicle, in the metric of its first requirement (a requirement in
+        # another metric is in the report's table).
+        if req.vehicle in curves:
+            continue
+        curves[req.vehicle] = {"speeds_kmh": speeds,
+                               "initial": before.metrics[req.vehicle][req.metric],
+                               "optimised": after.metrics[req.vehicle][req.metric],
+                               "metric": req.metric, "unit": req.unit}
+    figures = {"metric_vs_speed": outs.path("metric_vs_speed.png"),
+               "profile": outs.path("profile.png"),
+               "search_history": outs.path("search_history.png")}
+    plot_fleet_metric(curves, rows, float(problem.target_kmh), figures["metric_vs_speed"])
+    plot_profile_to_scale({"initial": problem.profile_samples(x0),
+                           "optimised": problem.profile_samples(x1)}, figures["profile"])
+    plot_street_history(result, obj.constraint_names).savefig(figures["search_history"],
+                                                               dpi=110)
+    write_report(outs.path("report.html"), summary, figures)
+    return StreetDesign(problem=problem, result=result, before=before, after=after,
+                        summary=summary, files=[])

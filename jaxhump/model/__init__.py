@@ -1,0 +1,2 @@
+"""Vehicle models: suspension elements, the vehicle's parameters, the vector field, linear
+modes and the sourced vehicle presets. Imports `core` and `road`."""

@@ -1,0 +1,200 @@
+"""One trajectory of the half-vehicle: `simulate`, the checked front of `jaxhump.solve`."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import diffrax
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from ..core.validation import KMH_TO_MS, check_real, is_traced
+from ..model.vehicle import Vehicle
+from ..road.abstract import AbstractRoad
+from .solve import (
+    TRACED_MAX_HUMPS,
+    SimulationResult,
+    SolverError,
+    SolverOptions,
+    default_max_steps,
+    describe_failure,
+    humps_bound,
+    solve,
+)
+
+__all__ = ["simulate", "SimulationResult", "SolverError", "initial_state", "check_model",
+           "default_max_steps"]
+
+
+def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
+    """Resolve an initial condition: "equilibrium" (zero state), "seed" (eq. 14) or an array.
+
+    Example:
+        >>> import jaxhump
+        >>> jaxhump.initial_state(jaxhump.Vehicle(), "equilibrium").shape
+        (8,)
+    """
+    if isinstance(x0, str):
+        if x0 == "equilibrium":
+            return jnp.zeros(8, dtype=float)
+        if x0 == "seed":
+            return vehicle.seed_initial_state()
+        raise ValueError(
+            f"x0 = {x0!r} is not one of 'equilibrium', 'seed' or an array of shape (8,)"
+        )
+    arr = jnp.asarray(x0, dtype=float)
+    if arr.shape != (8,):
+        raise ValueError(f"x0 must have shape (8,), got shape {arr.shape}")
+    check_real("x0", arr)
+    return arr
+
+
+def check_model(vehicle, road) -> None:
+    """Refuse a vehicle that is not a `jaxhump.Vehicle` or a road that is not a road."""
+    if not isinstance(vehicle, Vehicle):
+        raise TypeError(f"vehicle must be a jaxhump.Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(road, AbstractRoad):
+        raise TypeError(
+            f"road must be a jaxhump.AbstractRoad (e.g. jaxhump.HumpRoad), got "
+            f"{type(road).__name__}"
+        )
+
+
+def solver_options(options, *, solver=None, rtol=None, atol=None, dt=None, max_steps=None,
+                   smoothing=None, adjoint=None, max_humps=None,
+                   scan_loop: bool = False) -> SolverOptions:
+    """`options` with the entry points' solver keywords applied (those not None).
+
+    `simulate` and `comfort_vs_speed` save at given times, so the scan loop (which saves
+    every step) is refused for them here, before anything is traced; `scan_speeds` has a
+    fixed-step path of its own for it (`scan_loop=True`).
+    """
+    options = SolverOptions.from_keywords(
+        options, solver=solver, rtol=rtol, atol=atol, dt=dt, max_steps=max_steps,
+        smoothing=smoothing, adjoint=adjoint, max_humps=max_humps,
+    )
+    if options.loop != "diffrax" and not scan_loop:
+        raise ValueError(
+            f"loop = {options.loop!r} is accepted by jaxhump.solve with ts=None (the design "
+            f"objectives) and by scan_speeds; simulate and comfort_vs_speed save at given "
+            f"times: use loop = 'diffrax'"
+        )
+    return options
+
+
+def raise_if_failed(result: SimulationResult, speed_kmh, max_steps: int, traced: bool):
+    """Raise `SolverError` (or, under a transform, an `eqx.error_if`) for a failed solve."""
+    if traced:
+        ys = eqx.error_if(
+            result.ys, result.result != diffrax.RESULTS.successful,
+            "jaxhump.simulate: the solver failed (step limit reached or step size collapsed)",
+        )
+        ys = eqx.error_if(ys, ~result.ok, "jaxhump.simulate: the state became non-finite")
+        return eqx.tree_at(lambda r: r.ys, result, ys)
+    if result.result != diffrax.RESULTS.successful:
+        raise SolverError(describe_failure(result.result, float(speed_kmh), max_steps))
+    if not bool(result.ok):
+        raise SolverError(
+            f"the state became non-finite at {float(speed_kmh):g} km/h "
+            f"(the model diverged; try a smaller dt or adaptive steps)"
+        )
+    return result
+
+
+_simulate_core = eqx.filter_jit(solve)
+
+
+def simulate(
+    vehicle: Vehicle,
+    road: AbstractRoad,
+    speed_kmh,
+    t_end: float,
+    *,
+    ts=None,
+    x0: Literal["equilibrium", "seed"] | Array = "equilibrium",
+    t0: float = 0.0,
+    dt_save: float = 1e-3,
+    options: SolverOptions | None = None,
+    solver: diffrax.AbstractSolver | None = None,
+    rtol: float | None = None,
+    atol: float | None = None,
+    dt: float | None = None,
+    max_steps: int | None = None,
+    smoothing: float | None = None,
+    adjoint: diffrax.AbstractAdjoint | None = None,
+    max_humps: int | None = None,
+) -> SimulationResult:
+    """Simulate the half-vehicle driving over a road at constant speed.
+
+    Args:
+        vehicle: the half-vehicle.
+        road: the road, any `jaxhump.AbstractRoad` (e.g. `jaxhump.HumpRoad`).
+        speed_kmh: forward speed, km/h, > 0.
+        t_end: end time, s.
+        ts: save times, s, shape (n,), increasing, within [t0, t_end]; default every
+            `dt_save` seconds from `t0` to `t_end`.
+        x0: initial state: "equilibrium" (static equilibrium, default), "seed" (eq. 14)
+            or an array of shape (8,).
+        t0: start time, s.
+        dt_save: spacing of the default save times, s.
+        options: `jaxhump.SolverOptions` (default: adaptive Dopri8, rtol 1e-8, atol 1e-10,
+            exact model, the road's kink times told to the step-size controller).
+        solver, rtol, atol, dt, max_steps, smoothing, adjoint, max_humps: shorthand for the
+            fields of `options` of the same names (a keyword that is not None replaces
+            the field). `max_humps` defaults from the speed and duration, or to 512 when
+            the speed or the layout is traced.
+
+    Returns:
+        `SimulationResult`.
+
+    Raises:
+        ValueError: bad input (named field, value and accepted range).
+        SolverError: the integration failed; no NaN is ever returned silently.
+
+    Example:
+        >>> import jaxhump
+        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, 2.0)
+        >>> res.ys.shape
+        (2001, 8)
+    """
+    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    if not is_traced(speed_kmh) and np.ndim(speed_kmh) != 0:
+        raise ValueError(
+            f"speed_kmh must be one speed (a scalar), got shape {np.shape(speed_kmh)}; "
+            f"use jax.vmap over simulate for several speeds"
+        )
+    check_real("t_end", t_end, unit="s")
+    check_real("t0", t0, hi=float(t_end) if not is_traced(t_end) else None, hi_open=True, unit="s")
+    check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
+    options = solver_options(options, solver=solver, rtol=rtol, atol=atol, dt=dt,
+                             max_steps=max_steps, smoothing=smoothing, adjoint=adjoint,
+                             max_humps=max_humps)
+    check_model(vehicle, road)
+    y0 = initial_state(vehicle, x0)
+    if ts is None:
+        n = int(round((float(t_end) - float(t0)) / dt_save)) + 1
+        ts = jnp.linspace(t0, t_end, max(n, 2))
+    else:
+        ts = jnp.asarray(ts, dtype=float)
+        if ts.ndim != 1 or ts.shape[0] < 1:
+            raise ValueError(f"ts must be a 1-D array of save times, got shape {ts.shape}")
+        if not is_traced(ts):
+            tsn = np.asarray(ts)
+            hi = None if is_traced(t_end) else float(t_end)
+            check_real("ts", tsn, lo=float(t0), hi=hi, unit="s")
+            if np.any(np.diff(tsn) < 0):
+                raise ValueError("ts must be non-decreasing")
+    speed_ms = jnp.asarray(speed_kmh, dtype=float) * KMH_TO_MS
+    traced = is_traced(vehicle, road, speed_kmh, ts, t0, y0)
+    if is_traced(ts, t0):
+        bound = TRACED_MAX_HUMPS
+    else:
+        bound = humps_bound(road, vehicle, speed_ms, float(t0), float(np.asarray(ts)[-1]))
+    span = float(t_end) - float(t0) if not is_traced(t_end, t0) else 20.0
+    options = options.resolved(span=span, max_humps=bound)
+    res = _simulate_core(vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1],
+                         ts, options)
+    res = eqx.tree_at(lambda r: r.speed_kmh, res, jnp.asarray(speed_kmh, dtype=float))
+    return raise_if_failed(res, speed_kmh, options.max_steps, traced)

@@ -1,0 +1,2 @@
+"""Figures of every result (matplotlib). Imports the layers below it; nothing imports it but
+the command line, the design package and users."""

@@ -1,0 +1,4 @@
+"""Roads: the hump profiles, tyre enveloping, streets of humps and the seed's road.
+
+Imports `core` only. Every road is an `AbstractRoad` (`road.abstract`).
+"""

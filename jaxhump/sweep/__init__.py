@@ -1,0 +1,2 @@
+"""Sweeps over layouts and vehicles: the grid, the chunked store and the engine that fills it.
+Imports the layers below it."""
