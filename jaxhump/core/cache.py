@@ -11,10 +11,8 @@ Importing jaxhump switches the cache on, in the user's cache folder:
   `jax.config.update("jax_compilation_cache_dir", ...)` before the import) is kept.
 
 JAX's own thresholds (programs compiled in under 1 s are not written) are lowered to zero, so
-that every program is cached, down to the one-operation programs of eager evaluation: a scan
-evaluates some 40 of those on the host before its first call (the road's corners, the
-initial state), each about 25 ms to compile on a small CPU and 2 ms to load (a warm first
-call of a fixed-step scan: 1.1 s of them before, 0.09 s after). The cache is consulted
+that every program is cached, down to the one-operation programs of eager evaluation, which
+compile an order of magnitude slower than they load. The cache is consulted
 from the first compilation of the process on: import jaxhump before compiling anything else
 with JAX.
 The folder may be deleted at any time; it is filled again as programs are compiled.

@@ -1,9 +1,9 @@
 """Sine and cosine of one angle in float64, in operations XLA's CPU compiler vectorises.
 
 XLA compiles a float64 `jnp.sin` or `jnp.cos` on the CPU to LLVM's `llvm.sin` intrinsic,
-which LLVM breaks into one libm call per element: about 5 ns an element here, against
-0.75 ns for a `sqrt`. The pitch angle's sine and cosine at every evaluation of the vector
-field were about 40 % of a fixed RK4 step's time on the seed protocol.
+which LLVM breaks into one libm call per element, several times the cost of a `sqrt`; the
+pitch angle's sine and cosine at every evaluation of the vector field then dominate a fixed
+step's time.
 
 `sincos` is the algorithm of fdlibm (Sun's freely distributable libm, as in musl): the
 angle reduced by `pi/2` in three parts of 33 bits and their tails (Cody and Waite,

@@ -195,7 +195,8 @@ def power_forms(vehicle: Vehicle, smoothing: float = 0.0) -> tuple[bool, ...] | 
     is not (`exp(n log|D|)`, right for every exponent).
 
     A program traced with these forms has no `lax.cond` on the exponents inside its
-    integration loops (measured on the seed protocol: up to 20 % of a scan's time). Its
+    integration loops, where such a branch at every evaluation is a large share of a
+    scan's time (benchmarks/README.md). Its
     powers are those of a program that decides, to the bit; so were the vmapped scans'
     results, while one unbatched trajectory's fused code may differ in the last bits.
     Returns None where any exponent is traced: the program then decides

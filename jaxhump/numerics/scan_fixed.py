@@ -166,9 +166,8 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     those periods the road input of the period `k_lo`, evaluated once, serves every period.
 
     The states are carried as `(8, n)`, one row per state variable, so that XLA reads each
-    variable of all the speeds as one contiguous row (the vector field alone in a loop of
-    RK4 steps: 1.35x cheaper than with `(n, 8)`, the layout a `vmap` of one speed gives;
-    no difference was measured on the whole chunk).
+    variable of all the speeds as one contiguous row (the layout a `vmap` of one speed
+    gives is `(n, 8)`).
 
     Returns:
         Poincare points `(n, n_record + 1, 8)`, sums of squares of the body acceleration
@@ -193,9 +192,9 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
                                             smoothing=eps, power_forms=options.power_forms))
 
     # Each function of the lanes is traced once for each width of lanes (a chunk's, and a
-    # gathered batch's of split steps), not once per call: traced at every call, the
-    # vector field was traced 15 times for a located chunk, whose trace then took 2.8-4.0
-    # s of a first call (0.9-1.3 s now; `benchmarks/bench_compile.py`).
+    # gathered batch's of split steps), not once per call: traced at every call, a located
+    # chunk traced the vector field at every stage of every split step
+    # (`benchmarks/bench_compile.py` measures the trace).
     lanes_field = jax.jit(jax.vmap(field, in_axes=(0, 1, 0, 0), out_axes=1))  # (t, y, v, u)
 
     def stage_field(t, y, u):
@@ -294,8 +293,8 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
             u = road_input(t_i, h, speeds_ms)
 
         # A step's length is stored once (`computed_once`: the same bits) for the kernels of
-        # its stages. Read from the scanned array inside each of them, it made the steps
-        # 1.3-1.5x as long (seed protocol, 126 speeds, 0.7 ms, one core).
+        # its stages: read from the scanned array inside each of them, XLA recomputes the
+        # read in every kernel.
         def step(y, xs):
             t, dt, u_i = xs
             y_next, k1 = erk_step(coefficients, y, t, computed_once(dt), u_i, stage_field)

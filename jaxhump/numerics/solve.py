@@ -111,10 +111,9 @@ class SolverOptions(eqx.Module):
             where a suspension damper's relative velocity changes sign inside a step (its
             switch from `c_u` to `c_d`, a kink of the vector field), find the switch time on
             the cubic Hermite interpolant of that velocity over the step and take the step
-            again as two, to the switch and from it. It restores the tableau's order (seed
-            protocol, RK4: 0.5 ms 2.1e-9 -> 2.1e-10 m, 0.25 ms 8.6e-10 -> 1.4e-11 m;
-            `benchmarks/bench_accuracy.py`) for 1.0-1.7x the time at the same `dt`. False
-            (default): the steps ignore the switches.
+            again as two, to the switch and from it. It restores the tableau's order, at
+            some extra cost per step (both measured by `benchmarks/bench_accuracy.py`, see
+            benchmarks/README.md). False (default): the steps ignore the switches.
         power_forms: how the springs' powers are taken (`jaxhump.power_forms`), set by
             `resolved(vehicle=...)` from the vehicle's exponents before tracing, so that
             the integration loop has no `lax.cond` on them; None (default): the program
@@ -671,8 +670,7 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
                           fr.tyre("r")])
 
     # The optimisation barriers keep the strains and the forces each one array in memory:
-    # without them XLA's CPU fusion cuts a stage into many more, small kernels (the
-    # gradient of the street objective took 1.2-1.8x as long).
+    # without them XLA's CPU fusion cuts a stage into many more, small kernels.
     def value(t, y, u):
         # dy/dt (8,) and the forces with their derivatives, (3, 4): G, dG/dD, dG/dDdot.
         S = jax.lax.optimization_barrier(strain(t, y, u))

@@ -1,9 +1,8 @@
 """Traced programs kept on disk: a scan's first call in a new process skips Python tracing.
 
 The persistent compilation cache (`jaxhump.core.cache`) spares a new process the XLA compilation
-of a scan's program, but not the tracing and lowering that come before it: on a small CPU
-0.4-0.8 s of a fixed-step scan's warm first call and 3.0-3.6 s of an adaptive one's
-(`benchmarks/bench_compile.py`), against steady states of 0.45-4.5 s. `stored_jit(fun)` is
+of a scan's program, but not the tracing and lowering that come before it, which are a
+large part of a warm first call (`benchmarks/bench_compile.py`). `stored_jit(fun)` is
 `equinox.filter_jit(fun)` whose traced program is also exported (`jax.export`) into
 `<cache folder>/traces/`, under a key that covers everything the trace depends on. A later
 process with the same key deserializes that program instead of tracing `fun`, and compiles
