@@ -114,3 +114,15 @@ def test_public_names_resolve_and_are_listed():
     assert "simulate" in dir(jaxhump) and jaxhump.presets.seed_humps
     for name in jaxhump.__all__:
         assert getattr(jaxhump, name) is not None
+
+
+def test_modules_of_subpackages_are_attributes_after_import_jaxhump():
+    # As the flat package's modules were: `jaxhump.<subpackage>.<module>` after `import
+    # jaxhump` alone, in a new process (nothing else imported them before).
+    code = """
+import sys
+import jaxhump
+print(callable(jaxhump.vehicles.preset), callable(jaxhump.model.vehicles.preset),
+      hasattr(jaxhump.comfort.crossing, "crossing_metrics"), "jaxhump.design" in sys.modules)
+"""
+    assert _python(code) == "True True True False"

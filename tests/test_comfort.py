@@ -231,7 +231,7 @@ def test_own_passage_records_match_the_shared_record_on_a_street():
     # command, so that one compilation serves both): every metric of the "passage" window
     # from each speed's own short record equals the one from the shared record from t = 0
     # (the reference) to the solver's tolerance, at three speeds.
-    car = jaxhump.model.vehicles.preset("mid_size_car")
+    car = jaxhump.vehicles.preset("mid_size_car")
     street = jaxhump.Street.equally_spaced(jaxhump.RoundTop(0.075, 3.7), 2, 8.0, first_at=5.0,
                                            enveloping=jaxhump.MovingAverage(0.2))
     kw = dict(t_on=0.0, dt_save=0.002, chunk=2, progress=False)

@@ -162,7 +162,7 @@ def _fixed_step_pair(solver, road, dt, span):
 def test_scan_loop_takes_diffrax_fixed_steps(solver, road):
     # The scan loop is the same method on the same step grid as diffrax's ConstantStepSize
     # (to rounding: the step times agree to 1e-15).
-    vehicle = jaxhump.model.vehicles.small_car()
+    vehicle = jaxhump.vehicles.small_car()
     span, dt = 0.8, 2e-3
     opts = _fixed_step_pair(solver, road, dt, span)
     res = [jaxhump.solve(vehicle, road, 30.0 / 3.6, jnp.zeros(8), 0.0, span, None, o)
@@ -201,9 +201,9 @@ def test_scan_loop_reports_the_step_limit_and_refuses_save_times():
 @pytest.mark.parametrize("vehicle, smoothing", [
     (jaxhump.Vehicle(), 1e-3),
     (jaxhump.Vehicle(), 0.0),
-    (jaxhump.model.vehicles.preset("small_car", unilateral_tyres=True, travel_stops=True), 1e-3),
-    (jaxhump.model.vehicles.preset("suv", travel_stops=True), 1e-3),
-    (jaxhump.model.vehicles.preset("suv", travel_stops=True), 0.0),
+    (jaxhump.vehicles.preset("small_car", unilateral_tyres=True, travel_stops=True), 1e-3),
+    (jaxhump.vehicles.preset("suv", travel_stops=True), 1e-3),
+    (jaxhump.vehicles.preset("suv", travel_stops=True), 0.0),
 ], ids=["seed", "seed, exact", "small_car, tyres and stops",
         "suv, degressive dampers, tyres and stops", "suv, exact"])
 def test_solve_with_tangents_is_the_forward_derivative_of_the_scan_loop(vehicle, smoothing):

@@ -8,7 +8,7 @@ import pytest
 
 import jaxhump
 from jaxhump import FlatTop, MovingAverage, RoundTop, RumbleBars, SpeedProfile, Street, TandemCam
-from jaxhump.model.vehicles import preset
+from jaxhump.vehicles import preset
 
 # Each profile with and without enveloping (the street places a hump and its enveloped input
 # the same way for either tyre model; TandemCam's reach is checked in the refusals).

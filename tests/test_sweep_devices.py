@@ -14,7 +14,7 @@ SCRIPT = textwrap.dedent("""
     import numpy as np
     import jax, jaxhump
     import xarray as xr
-    from jaxhump import _sweep
+    from jaxhump.sweep import engine as _sweep
 
     grid = jaxhump.SweepGrid(speed=[45.0, 50.0, 55.0], width=[0.9, 1.1], duty=0.5, height=0.02)
     settings = jaxhump.SweepSettings(t_end=0.4, t_transient=0.2, dt_save=2e-3, dt=1e-3)

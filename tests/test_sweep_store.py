@@ -331,7 +331,7 @@ def test_bad_out_paths_are_one_line_before_any_work(tmp_path, capsys, monkeypatc
 KILLED = textwrap.dedent("""
     import os, random, signal, sys, threading, time
     stage, nth = sys.argv[1], int(sys.argv[2])
-    from jaxhump import _sweep_store
+    from jaxhump.sweep import store as _sweep_store
     import zarr.storage._local as local
     seen = {}
 

@@ -20,7 +20,7 @@ from jaxhump.comfort.metrics import METRICS
 from jaxhump.sweep import engine as _sweep
 from jaxhump.sweep import store as _sweep_store
 
-VEHICLE = jaxhump.model.vehicles.preset("mid_size_car")
+VEHICLE = jaxhump.vehicles.preset("mid_size_car")
 STREET = jaxhump.Street.equally_spaced(jaxhump.RoundTop(), 2, 9.0, first_at=1.0)
 METRIC_NAMES = ("rms_body_acc", "wk_rms", "vdv", "peak_body_acc", "p2p_disp")
 SETTINGS = jaxhump.SweepSettings(metrics=METRIC_NAMES, t_settle=0.3, dt=1e-3, dt_save=2e-3)

@@ -6,7 +6,7 @@ from __future__ import annotations
 def register(sub) -> None:
     p = sub.add_parser(
         "vehicles", help="list the vehicle presets with their modes",
-        description="List every vehicle preset (jaxhump.model.vehicles) with its linearised modes "
+        description="List every vehicle preset (jaxhump.vehicles) with its linearised modes "
         "about the static equilibrium (natural frequency in Hz and damping ratio of body "
         "bounce, pitch and front/rear wheel hop; asymmetric dampers linearised with their "
         "mean coefficient) and its static tyre and suspension deflections in mm. A damping "

@@ -2,7 +2,7 @@
 
 `StreetProblem` is the traffic engineer's problem: one standard hump profile (round-top,
 sinusoidal, flat-top or the seed's trapezoid) repeated along a street at a spacing, and a
-fleet of vehicles from `jaxhump.model.vehicles`, each with a role and a threshold. It is plain,
+fleet of vehicles from `jaxhump.vehicles`, each with a role and a threshold. It is plain,
 validated data: every field is checked here, once, before anything is compiled, and a bad
 value is refused with its name, its value and the accepted range.
 
@@ -130,7 +130,7 @@ class Requirement:
       objective also rewards a higher crossing speed up to `search_kmh`.
 
     Attributes:
-        vehicle: a preset name of `jaxhump.model.vehicles` (e.g. "small_car"), or a name given
+        vehicle: a preset name of `jaxhump.vehicles` (e.g. "small_car"), or a name given
             in `StreetProblem.vehicles`.
         role: "comfort", "deterrent" or "pass".
         metric: "peak_g" (g), "vdv" (m/s^1.75) or "mtvv" (m/s^2).
@@ -162,7 +162,7 @@ class Requirement:
     def __post_init__(self):
         if not isinstance(self.vehicle, str) or not self.vehicle:
             raise ValueError(f"fleet vehicle = {self.vehicle!r} must be a preset name of "
-                             f"jaxhump.model.vehicles (or a name of StreetProblem.vehicles)")
+                             f"jaxhump.vehicles (or a name of StreetProblem.vehicles)")
         if self.role not in ROLES:
             raise ValueError(f"fleet role = {self.role!r} (vehicle {self.vehicle}) is not one "
                              f"of {list(ROLES)}")
@@ -240,7 +240,7 @@ def fleet_for(names, target_kmh: float = 30.0) -> tuple[Requirement, ...]:
     are judgements (the README says why).
 
     Args:
-        names: preset names of `jaxhump.model.vehicles`, each at most once.
+        names: preset names of `jaxhump.vehicles`, each at most once.
         target_kmh: the street's target speed, km/h.
 
     Example:
@@ -454,13 +454,13 @@ class StreetProblem:
             if not isinstance(veh, jaxhump.Vehicle):
                 raise TypeError(f"vehicles[{name!r}] must be a jaxhump.Vehicle, got "
                                 f"{type(veh).__name__}")
-        presets = jaxhump.model.vehicles.vehicle_preset_names()
+        presets = jaxhump.vehicles.vehicle_preset_names()
         built = {}
         for r in fleet:
             if r.vehicle in custom:
                 built[r.vehicle] = custom[r.vehicle]
             elif r.vehicle in presets:
-                built[r.vehicle] = jaxhump.model.vehicles.preset(r.vehicle)
+                built[r.vehicle] = jaxhump.vehicles.preset(r.vehicle)
             else:
                 raise ValueError(f"fleet vehicle = {r.vehicle!r} is not one of the presets "
                                  f"{list(presets)} nor of vehicles {sorted(custom)}")

@@ -2,3 +2,7 @@
 
 Imports `core` only. Every road is an `AbstractRoad` (`road.abstract`).
 """
+
+from ..core.lazy import submodules
+
+__getattr__ = submodules(__name__)
