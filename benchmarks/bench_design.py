@@ -167,7 +167,7 @@ def main(argv=None):
     print(f"whole search, {steps} steps (new objective, compilation included): "
           f"{time.perf_counter() - t:.1f} s wall, {time.process_time() - p:.1f} s CPU; "
           f"worst constraint at the chosen step "
-          f"{float(res.history['constraints'][res.best_step].max()):+.4f}")
+          f"{float(res.path['constraints'][res.best_step].max()):+.4f}")
     t, p = time.perf_counter(), time.process_time()
     optimize.verify_street(problem, res.best_x, progress=False)
     print(f"exact verification of one design, {optimize.verification_speeds(problem).size} "

@@ -38,7 +38,15 @@ _STEP_WORKER = r'''
 import json, sys, time
 import jax, jax.numpy as jnp, numpy as np, optax
 import jaxhump, optimize
-from jaxhump.design.seed_search import _step_fn, start_points
+try:  # the one search of every design problem
+    from jaxhump.design.search import start_points, step_function
+
+    def make_step(obj, opt):
+        step = step_function(obj, opt)
+        return lambda u, s: step(u, s, jnp.zeros((u.shape[0], obj.n_constraints)),
+                                 jnp.full(u.shape[0], 10.0))
+except ImportError:  # a checkout from before it
+    from optimize._search import _step_fn as make_step, start_points
 repeat = int(sys.argv[1])
 problem = optimize.DesignProblem(v_min=20.0, v_limit=30.0, width_bounds=(0.7, 3.0),
                                  duty_bounds=(0.2, 0.8),
@@ -47,7 +55,7 @@ obj = optimize.Objective(problem)
 u = jnp.asarray(np.stack([np.asarray(obj.to_u(x)) for x in start_points(problem, 4)]))
 opt = optax.adam(0.15)
 state = jax.vmap(opt.init)(u)
-step = _step_fn(obj, opt)
+step = make_step(obj, opt)
 t = time.perf_counter()
 out = jax.block_until_ready(step(u, state))
 first = time.perf_counter() - t

@@ -18,7 +18,7 @@ from jaxhump.cli import main as cli_main
 def _linear_car():
     # The small car without its switches (bilateral tyres, no travel stops): linear springs
     # and symmetric dampers, so its response is proportional to the hump height.
-    return jaxhump.model.vehicles.preset("small_car", unilateral_tyres=False, travel_stops=False)
+    return jaxhump.vehicles.preset("small_car", unilateral_tyres=False, travel_stops=False)
 
 
 def _small(profile="sinusoidal", **kw):
@@ -114,7 +114,7 @@ def test_search_finds_the_height_that_meets_the_comfort_threshold():
     # tau = 0.3 % of the threshold), so the search stops a little below h*.
     assert h_opt == pytest.approx(h_star, rel=0.03)
     assert h_opt <= h_star * (1 + 1e-3)
-    assert res.history["constraints"][res.best_step].max() <= 1e-3
+    assert res.path["constraints"][res.best_step].max() <= 1e-3
     ver = optimize.verify_street(p, res.best_x, speeds_kmh=[20.0], progress=False)
     assert ver.metrics["car"]["peak_g"][0] == pytest.approx(peak0 * h_opt / h0, rel=2e-3)
     assert ver.metrics["car"]["peak_g"][0] == pytest.approx(0.3, rel=0.03)
@@ -137,7 +137,7 @@ def test_infeasible_requirements_are_reported_not_met(tmp_path):
     assert s["verdict"]["all_met"] is False
     assert "NOT met" in s["verdict"]["summary"] and "car comfort" in s["verdict"]["summary"]
     # The search's own view agrees: the best design still violates a constraint.
-    assert np.max(rep.result.history["constraints"][rep.result.best_step][:2]) > 0.0
+    assert np.max(rep.result.path["constraints"][rep.result.best_step][:2]) > 0.0
     for key in ("problem", "initial", "optimised", "requirements", "verdict", "search",
                 "jaxhump_version"):
         assert key in s

@@ -15,18 +15,18 @@ The public names are loaded on first use (PEP 562), so the command's `--help` ne
 import importlib
 
 import jaxhump  # noqa: F401  (switches on float64 before anything is traced)
+from jaxhump.core.lazy import submodules
 
 # Every public name, by the module that defines it.
 _EXPORTS = {
     ".seed_design": ("DesignReport", "design", "objective_map"),
     ".seed_objective": ("Objective",),
     ".seed_problem": ("VARIABLES", "DesignProblem", "from_box", "to_box"),
-    ".seed_search": ("SearchResult", "search", "start_points"),
+    ".search": ("SearchResult", "search", "start_points", "street_search", "StreetSearch"),
     ".seed_verify": ("Verification", "largest_lyapunov", "scan_metric", "verify"),
     ".street": ("PROFILE_KINDS", "STREET_METRICS", "Requirement", "StreetProblem",
                  "default_fleet", "fleet_for", "iso_threshold"),
     ".street_objective": ("StreetObjective",),
-    ".street_search": ("StreetSearch", "street_search"),
     ".street_verify": ("StreetVerification", "verification_speeds", "verify_street"),
     ".street_design": ("StreetDesign", "design_street"),
 }
@@ -35,9 +35,12 @@ _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 __all__ = sorted(_WHERE)
 
 
+_submodule = submodules(__name__)
+
+
 def __getattr__(name: str):
     if name not in _WHERE:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+        return _submodule(name)  # a module of the package, as eager imports had bound it
     value = getattr(importlib.import_module(_WHERE[name], __name__), name)
     globals()[name] = value  # later look-ups are plain attribute reads
     return value

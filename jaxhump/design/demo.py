@@ -5,9 +5,11 @@ exists) cross standard UK round-top humps, 75 mm x 3.7 m, spaced 60 m: the start
 must ride within 0.35 g peak at the seat from 15 to 30 km/h and feel at least 0.5 g at
 50 km/h; the van must cross at 20 km/h within ISO 2631-1 "uncomfortable"; the speed between
 humps (a driver crossing at 21 km/h, accelerating at 1 m/s^2 and braking at 1.5 m/s^2) must
-stay at or below 35 km/h. The search (augmented Lagrangian around optax Adam, gradients
-through the simulation) moves height, length and spacing; both designs are then verified
-with the exact model on a dense speed grid, and the report is written.
+stay at or below 35 km/h. The search is global: 48 designs screened over the whole box of
+bounds, then 8 local searches run together (augmented Lagrangian around optax Adam,
+gradients through the simulation) from the initial design and the best screened ones, moving
+height, length and spacing; the initial and the chosen design are then verified with the
+exact model on a dense speed grid, and the report is written.
 
 Run it as `python -m jaxhump.design.demo --out out`. Writes to `--out`: design.json,
 history.npz, metric_vs_speed.png, profile.png, search_history.png and report.html.

@@ -439,9 +439,12 @@ def _search_section(search) -> list[str]:
             f"<tr><th>wall time</th>{_value_cell(search['wall_s'], 's')}</tr>",
             f"<tr><th>converged</th><td>{'yes' if search['converged'] else 'no'}</td></tr>"]
     for name, value in _flatten({k: v for k, v in search.items()
-                                 if k not in ("steps", "wall_s", "converged")}):
+                                 if k not in ("steps", "wall_s", "converged", "fronts")}):
         label, unit = _split_unit(name)
         rows.append(f"<tr><th>{_e(label)}</th>{_value_cell(value, unit)}</tr>")
+    for front in search.get("fronts", []):  # the points themselves stay in design.json
+        rows.append(f"<tr><th>front {_e(' / '.join(front['between']))}</th>"
+                    f"<td>{len(front['points'])} designs (design.json)</td></tr>")
     return ["<h2>The search</h2>", '<table id="search">', *rows, "</table>"]
 
 

@@ -12,9 +12,9 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
+from .search import SearchResult, search
 from .seed_objective import Objective
 from .seed_problem import REPORT_KEYS, DesignProblem
-from .seed_search import SearchResult, search
 from .seed_verify import Verification, largest_lyapunov, verify
 
 __all__ = ["DesignReport", "design", "objective_map", "DESIGN_FILES", "SCHEMA_VERSION"]
@@ -103,7 +103,7 @@ def _problem_json(problem: DesignProblem) -> dict:
 
 
 def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
-           learning_rate: float = 0.15, seed: int = 0, step_kmh: float = 0.5,
+           learning_rate: float = 0.15, seed: int = 0, screen: int = 0, step_kmh: float = 0.5,
            map_size: tuple[int, int] = (9, 7), lyapunov: bool = True,
            progress: bool = True, out_option: str = "out_dir") -> DesignReport:
     """Search, verify, plot and report one design problem into `out_dir`.
@@ -124,7 +124,8 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     Args:
         problem: the design problem.
         out_dir: the output folder (created with its parents).
-        starts, steps, learning_rate, seed: the search (see `search`).
+        starts, steps, learning_rate, seed, screen: the search (see
+            `jaxhump.design.search`; `screen` designs over the box choose the extra starts).
         step_kmh: speed spacing of the verification scans, km/h.
         map_size: `(n_width, n_duty)` of the objective map behind the search path.
         lyapunov: compute the Lyapunov exponents of the reliability report.
@@ -142,12 +143,13 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     """
     check_design_options(problem, starts=starts, steps=steps, learning_rate=learning_rate,
                          seed=seed, step_kmh=step_kmh, map_size=map_size)
+    check_int("screen", screen, 0)
     outs = jaxhump.OutputSet(out_dir, DESIGN_FILES, kind="optimize",
                              option=out_option)
     with outs:
         report = _design(problem, outs, starts=starts, steps=steps, learning_rate=learning_rate,
-                         seed=seed, step_kmh=step_kmh, map_size=map_size, lyapunov=lyapunov,
-                         progress=progress)
+                         seed=seed, screen=screen, step_kmh=step_kmh, map_size=map_size,
+                         lyapunov=lyapunov, progress=progress)
     report.files = list(outs.files)
     return report
 
@@ -178,14 +180,14 @@ def check_design_options(problem, *, starts, steps, learning_rate, seed, step_km
     check_int("map_size n_duty", n_duty, 2)
 
 
-def _design(problem, outs, *, starts, steps, learning_rate, seed, step_kmh, map_size,
+def _design(problem, outs, *, starts, steps, learning_rate, seed, screen, step_kmh, map_size,
             lyapunov, progress) -> DesignReport:
     """The run of `design`, writing through `outs` (a checked `jaxhump.OutputSet`)."""
     from .plots import plot_metric_vs_speed, plot_search_path
 
     obj = Objective(problem)
     result = search(problem, starts=starts, steps=steps, learning_rate=learning_rate,
-                    seed=seed, objective=obj, progress=progress)
+                    seed=seed, screen=screen, objective=obj, progress=progress)
     np.savez(outs.path("history.npz"), **result.history, names=np.array(problem.names))
     x0, x1 = result.initial_x, result.best_x
     before = verify(problem, x0, step_kmh=step_kmh, progress=progress,

@@ -189,6 +189,25 @@ class Objective:
         (dJ_du,) = vjp(dJ_dx)
         return J, dJ_du, dict(aux, x=x, grad_x=dJ_dx)
 
+    #: The seed layout has no constraints: `jaxhump.design.search` minimises `J` alone.
+    n_constraints = 0
+
+    def screened(self, x):
+        """`(J, c, ok)` at design vector `x` without gradient, `c` empty (traceable): what
+        `jaxhump.design.search` ranks its screened designs by."""
+        J, aux = self.value(x)
+        return J, jnp.zeros((0,)), aux["ok"]
+
+    def penalised(self, u, penalty):
+        """`(J + penalty(c), its gradient in u, record)` for `jaxhump.design.search`, with
+        `c` the (empty) constraints; traceable."""
+        J, dJ_du, aux = self.value_and_grad(u)
+        c = jnp.zeros((0,))
+        rec = {"x": aux["x"], "objective": J, "constraints": c, "comfort": aux["comfort"],
+               "above": aux["above"], "noise_ratio": aux["noise_ratio"],
+               "grad_x": aux["grad_x"], "ok": aux["ok"]}
+        return J + penalty(c), dJ_du, rec
+
     # --- plain calls on concrete designs -------------------------------------------------
     def _check(self, x):
         x = jnp.asarray(self.problem.vector(self.problem.layout(x)))

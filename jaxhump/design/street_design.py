@@ -11,9 +11,9 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
+from .search import SearchResult, search
 from .street import StreetProblem, describe_enveloping
 from .street_objective import StreetObjective
-from .street_search import StreetSearch, street_search
 from .street_verify import StreetVerification, record_length, verification_speeds, verify_street
 
 __all__ = ["STREET_FILES", "StreetDesign", "design_street"]
@@ -45,7 +45,10 @@ class StreetDesign:
                              "optimised", "met", "met_initial"}],
      "terms": {"names": [...], "initial": [...], "optimised": [...]},
      "verdict": {"all_met": bool, "all_met_initial": bool, "summary": str},
-     "search": {"steps", "wall_s", "converged", "best_step", "rho", "rejected_steps"},
+     "search": {"steps", "wall_s", "converged", "best_step", "rho", "rejected_steps",
+                "starts", "best_start", "screened", "per_variable", "feasible_starts",
+                "best_constraints": {constraint: c}, "fronts": [{"between": [a, b],
+                "points": [[c_a, c_b], ...]}]},
      "verification": {"speeds_kmh": [...], "wall_s", "model": str,
                       "metrics": {vehicle: {metric: {"initial": [...],
                                                       "optimised": [...]}}}},
@@ -59,7 +62,7 @@ class StreetDesign:
     """
 
     problem: StreetProblem
-    result: StreetSearch
+    result: SearchResult
     before: StreetVerification
     after: StreetVerification
     summary: dict
@@ -85,6 +88,37 @@ def _requirements(problem, before, after, c0, c1, lam) -> list:
     return rows
 
 
+def _evidence(result: SearchResult, names: list[str]) -> tuple[dict, str]:
+    """The search's evidence for `design.json` and a sentence for an unmet verdict."""
+    ev = result.evidence
+    best = dict(zip(names, ev["best_constraints"]))
+    failed = [j for j, c in enumerate(ev["best_constraints"]) if c > result.tol]
+    # Two requirements that the search met one at a time but never together conflict.
+    alone = [j for j in range(len(names)) if j not in failed]
+    worst = result.path["constraints"][result.best_step]
+    unmet = [j for j in alone if worst[j] > result.tol]
+    fronts = [{"between": [names[i], names[j]],
+               "points": result.front(i, j).round(6).tolist()}
+              for a, i in enumerate(unmet) for j in unmet[a + 1:]]
+    out = {"starts": ev["starts"], "best_start": int(result.best_start),
+           "screened": ev["screened"], "per_variable": ev["per_variable"],
+           "feasible_starts": ev["feasible_starts"], "best_constraints": best,
+           "fronts": fronts}
+    looked = (f"the search ran {ev['starts']} start(s) of {ev['steps']} steps"
+              + (f", the initial design and the best of {ev['screened']} designs screened over "
+                 f"the whole box (about {ev['per_variable']:.1f} per variable)"
+                 if ev["screened"] else " from the initial design only")
+              + f"; {ev['feasible_starts']} reached a design meeting every requirement in the "
+                f"search's model")
+    if failed:
+        looked += ("; never met anywhere it looked: " + ", ".join(
+            f"{names[j]} (least miss {100 * best[names[j]]:.1f} %)" for j in failed))
+    if fronts:
+        looked += ("; met one at a time but not together: " + ", ".join(
+            " and ".join(f["between"]) for f in fronts) + " (their front is in design.json)")
+    return out, looked
+
+
 def _verdict(problem, rows, street_rows) -> str:
     unmet = [f"{r['vehicle']} {r['role']} ({r['metric']} {r['optimised']:.3g} "
              f"{'<' if r['role'] == 'deterrent' else '>'} {r['threshold']:.3g} {r['unit']} at "
@@ -99,20 +133,26 @@ def _verdict(problem, rows, street_rows) -> str:
 
 
 def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: int = 8,
-                  learning_rate: float = 0.1, step_kmh: float = 1.0,
-                  progress: bool = True, out_option: str = "out_dir") -> StreetDesign:
+                  learning_rate: float = 0.1, starts: int = 8, screen: int = 48, seed: int = 0,
+                  step_kmh: float = 1.0, progress: bool = True,
+                  out_option: str = "out_dir") -> StreetDesign:
     """Search, verify, plot and report a street design into `out_dir`.
 
     Writes `design.json` (see `StreetDesign` for its schema), `history.npz` (every search
-    step), `metric_vs_speed.png` (each vehicle's metric against speed, initial and
-    optimised, thresholds and target marked), `profile.png` (both humps to scale),
+    step of every start, `SearchResult.history`), `metric_vs_speed.png` (each vehicle's
+    metric against speed, initial and optimised, thresholds and target marked),
+    `profile.png` (both humps to scale),
     `search_history.png` and `report.html` (one self-contained page), all together once all
     exist (`jaxhump.OutputSet`).
 
     Args:
         problem: the street problem.
         out_dir: the output folder (created with its parents).
-        steps, inner, learning_rate: the search (see `street_search`).
+        steps, inner, learning_rate: the search (see `jaxhump.design.search`).
+        starts, screen, seed: the global search: `screen` designs over the whole box are
+            evaluated first and the `starts` local searches begin at the initial design
+            and the best of them (`starts=1, screen=0` is a local search from the initial
+            design alone).
         step_kmh: speed spacing of the verification scans, km/h.
         progress: show progress bars (on a terminal).
         out_option: how errors name the output folder (the command line's `--out`).
@@ -135,6 +175,9 @@ def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: in
     check_int("steps", steps, 0)
     check_int("inner", inner, 1)
     check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
+    check_int("starts", starts, 1)
+    check_int("screen", screen, 0)
+    check_int("seed", seed, 0)
     speeds = verification_speeds(problem, step_kmh)
     if speeds.size > 2000:
         raise ValueError(f"step_kmh = {step_kmh:g} km/h gives {speeds.size} verification "
@@ -144,21 +187,24 @@ def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: in
                              option=out_option)
     with outs:
         rep = _design(problem, outs, speeds, steps=steps, inner=inner,
-                      learning_rate=learning_rate, progress=progress)
+                      learning_rate=learning_rate, starts=starts, screen=screen, seed=seed,
+                      progress=progress)
     rep.files = list(outs.files)
     return rep
 
 
-def _design(problem, outs, speeds, *, steps, inner, learning_rate, progress) -> StreetDesign:
+def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, screen, seed,
+            progress) -> StreetDesign:
     from .plots import plot_fleet_metric, plot_profile_to_scale
     from .report import write_report
     from .street_plots import plot_street_history
 
     obj = StreetObjective(problem)
-    result = street_search(problem, steps=steps, inner=inner, learning_rate=learning_rate,
-                           objective=obj, progress=progress)
-    h = result.history
-    np.savez(outs.path("history.npz"), **h, names=np.array(problem.names),
+    result = search(problem, steps=steps, inner=inner, learning_rate=learning_rate,
+                    starts=starts, screen=screen, seed=seed, objective=obj, progress=progress)
+    h = result.path  # the best start's history
+    first = {key: value[0, 0] for key, value in result.history.items()}  # the initial design
+    np.savez(outs.path("history.npz"), **result.history, names=np.array(problem.names),
              constraint_names=np.array(obj.constraint_names))
     x0, x1 = result.initial_x, result.best_x
     t0 = time.perf_counter()
@@ -168,7 +214,7 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, progress) -> 
     after = verify_street(problem, x1, speeds_kmh=speeds, record_s=record,
                           progress=progress, desc="verify optimised")
     wall_verify = time.perf_counter() - t0
-    c0, c1 = h["constraints"][0], h["constraints"][result.best_step]
+    c0, c1 = first["constraints"], h["constraints"][result.best_step]
     lam = h["multipliers"][-1]
     rows = _requirements(problem, before, after, c0, c1, lam)
     street_rows = [{"name": "between humps", "unit": "km/h", "limit": problem.between_kmh,
@@ -176,6 +222,7 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, progress) -> 
                     "met": after.between_met, "met_initial": before.between_met,
                     "multiplier": float(lam[-1])}]
     all_met = after.all_met
+    evidence, looked = _evidence(result, obj.constraint_names)
     units = problem.units
     term_names = [f"{r.vehicle} {r.role}" for r in problem.fleet] + ["humps per 100 m"]
     summary = {
@@ -185,18 +232,21 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, progress) -> 
         "requirements": rows,
         "street_constraints": street_rows,
         "terms": {"names": term_names,
-                  "initial": [float(t) for t in h["terms"][0]],
+                  "initial": [float(t) for t in first["terms"]],
                   "optimised": [float(t) for t in h["terms"][result.best_step]],
-                  "objective_initial": float(h["objective"][0]),
+                  "objective_initial": float(first["objective"]),
                   "objective_optimised": float(h["objective"][result.best_step])},
         "verdict": {"all_met": bool(all_met), "all_met_initial": bool(before.all_met),
-                    "summary": _verdict(problem, rows, street_rows)},
+                    "summary": _verdict(problem, rows, street_rows)
+                    + ("" if all_met else f" ({looked})")},
         "search": {"steps": int(h["objective"].shape[0] - 1), "wall_s": float(result.wall_s),
                    "converged": bool(result.converged), "best_step": int(result.best_step),
                    "rho": float(h["rho"][-1]), "interrupted": bool(result.interrupted),
-                   "rejected_steps": int((~h["accepted"]).sum()),
+                   "rejected_steps": int((~result.history["accepted"]).sum()),
+                   **evidence,
                    "method": "augmented Lagrangian (PHR) around optax Adam, forward-mode "
-                             "gradients through fixed-step RK4"},
+                             "gradients through fixed-step RK4, from the starts of a "
+                             "Latin-hypercube screen of the box"},
         "verification": {
             "speeds_kmh": [float(v) for v in speeds], "wall_s": float(wall_verify),
             "model": f"exact (no smoothing), adaptive Dopri8 rtol 1e-8, "

@@ -55,7 +55,7 @@ import numpy as np
 import jaxhump
 
 from .failures import check_finite_derivatives, check_solved
-from .seed_problem import fleet_power_forms
+from .seed_problem import fleet_power_forms, to_box
 from .street import G, StreetProblem
 
 __all__ = ["StreetObjective"]
@@ -278,6 +278,29 @@ class StreetObjective:
 
         g, (value, aux) = jax.jacfwd(f, has_aux=True)(u)
         return (value, aux), g
+
+    @property
+    def n_constraints(self) -> int:
+        """One constraint per requirement of the fleet, and the between-humps speed."""
+        return len(self.problem.fleet) + 1
+
+    def screened(self, x):
+        """`(f, c, ok)` at design vector `x` without gradient (traceable): what
+        `jaxhump.design.search` ranks its screened designs by."""
+        f, c, _, ok, _ = self.value(x)
+        return f, c, ok
+
+    def penalised(self, u, penalty):
+        """`(f + penalty(c), its gradient in u, record)` at the unconstrained point `u` of
+        `jaxhump.design.search` (`x = to_box(u)`), in this objective's gradient mode;
+        traceable."""
+        def lagr(u):
+            x = to_box(u, self.lo, self.hi)
+            f, c, t, ok, _ = self.value(x)
+            return f + penalty(c), (x, f, c, t, ok)
+
+        (L, (x, f, c, t, ok)), g = self.scalar_value_and_grad(lagr, u)
+        return L, g, {"x": x, "objective": f, "constraints": c, "terms": t, "ok": ok}
 
     # --- concrete calls --------------------------------------------------------------------
     def _x(self, x):

@@ -13,13 +13,14 @@ def plot_street_history(result, constraint_names) -> Figure:
     (as fractions of their bounds) against the search step.
 
     Args:
-        result: an `jaxhump.design.StreetSearch`.
+        result: a `jaxhump.design.SearchResult` of a street problem (its best start is
+            drawn).
         constraint_names: one label per constraint.
 
     Returns:
         A `matplotlib.figure.Figure`.
     """
-    h = result.history
+    h = result.path
     steps = np.arange(h["objective"].shape[0])
     fig = Figure(figsize=(8, 8))
     ax1, ax2, ax3 = fig.subplots(3, 1, sharex=True)
