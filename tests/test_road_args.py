@@ -65,7 +65,8 @@ def test_seed_is_the_default_and_toml_street_table(tmp_path):
     assert [float(p) for p in over.positions] == [20.0, 90.0] and float(over.humps[0].h) == 0.05
     bad = tmp_path / "b.toml"
     bad.write_text('[street]\nprofile = "round_top"\ngap = 3\n')
-    with pytest.raises(ValueError, match=r"unknown key\(s\) \['gap'\]"):
+    with pytest.raises(ValueError, match=r"\[street\] gap = 3 is an unknown key \(accepted: "
+                                         r"profile, hump, humps, spacing"):
         road_from_args(_args(["--params", str(bad)]))
 
 

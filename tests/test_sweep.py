@@ -130,7 +130,8 @@ def test_config_file(tmp_path):
     with pytest.raises(FileNotFoundError, match="does not exist"):
         jaxhump.load_sweep_config(tmp_path / "missing.toml")
     cfg.write_text("[grid]\nspeed = 50\n[solver]\nrtol = 1e-6\n")
-    with pytest.raises(ValueError, match=r"unknown table\(s\) \['solver'\]"):
+    with pytest.raises(ValueError, match=r"solver = \{'rtol': 1e-06\} is an unknown table "
+                                         r"\(accepted: grid, sweep, vehicle, road\)"):
         jaxhump.load_sweep_config(cfg)
     cfg.write_text("[sweep]\nt_stop = 3\n")
     with pytest.raises(ValueError, match="t_stop"):

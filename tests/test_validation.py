@@ -572,13 +572,15 @@ def test_cli_road_n_humps_and_rear_wheel(text):
 
 
 @pytest.mark.parametrize("toml, words", [
-    ("[vehicle]\nm_b = true\n", "Vehicle.m_b = True is a bool"),
-    ("[vehicle]\nm_b = [1000.0, 1200.0]\n", "vehicle parameter m_b = [1000.0, 1200.0] is not"),
-    ("[vehicle]\nm_b = 'heavy'\n", "vehicle parameter m_b = 'heavy' is not a number"),
-    ("[vehicle]\nJ = nan\n", "Vehicle.J = nan kg*m^2 is outside"),
+    ("[vehicle]\nm_b = true\n", "[vehicle] m_b = True is a boolean (accepted: a finite number)"),
+    ("[vehicle]\nm_b = [1000.0, 1200.0]\n",
+     "[vehicle] m_b = [1000.0, 1200.0] is a list (accepted: a finite number)"),
+    ("[vehicle]\nm_b = 'heavy'\n", "[vehicle] m_b = 'heavy' is a string (accepted: a finite number)"),
+    ("[vehicle]\nJ = nan\n", "[vehicle] J = nan is not finite (accepted: a finite number)"),
     ("[road]\nn_humps = 2.5\n", "HumpRoad.n_humps = 2.5 is not a whole number"),
-    ("[road]\ncorner_width = true\n", "HumpRoad.corner_width = True is a bool"),
-    ("[road]\nrear_wheel = 1\n", "HumpRoad.rear_wheel = 1 is not one of"),
+    ("[road]\ncorner_width = true\n",
+     "[road] corner_width = True is a boolean (accepted: a finite number)"),
+    ("[road]\nrear_wheel = 1\n", "[road] rear_wheel = 1 is an integer (accepted: one of 'lag', 'seed')"),
 ])
 def test_toml_parameters_are_refused_by_name(toml, words):
     with tempfile.TemporaryDirectory() as tmp:

@@ -3,30 +3,59 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 
 from ..core.files import read_toml
+from ..core.schema import Key, ListOf, Number, Table, Text, fields_table, load
 
-__all__ = ["load_params", "add_param_arguments", "params_from_args",
+__all__ = ["load_params", "params_schema", "add_param_arguments", "params_from_args",
            "add_road_arguments", "road_from_args", "PROFILE_NAMES", "ENVELOPING_NAMES"]
 
 # The vehicle and road types (and JAX behind them) are imported only when parameters are
 # built, so that adding the arguments to a parser costs nothing.
 
 
-def load_params(path) -> dict:
-    """Read a TOML file with optional `[vehicle]`, `[road]` and `[street]` tables.
+def load_params(path, *, street: bool = True) -> dict:
+    """Read and check a TOML file with optional `[vehicle]`, `[road]` and `[street]` tables.
+
+    Args:
+        path: the file.
+        street: whether a `[street]` table is accepted (by a command with the street
+            options of `add_road_arguments`).
+
+    Returns:
+        `{"vehicle": {...}, "road": {...}}` (and `"street"`), absent tables empty; see
+        `params_schema` for the keys.
 
     Raises:
         FileNotFoundError: the file does not exist.
-        ValueError: the file is not valid TOML (its keys are checked by `params_from_args`).
+        ValueError: the file is not valid TOML, or a table or key is unknown or of the wrong
+            type (one line naming the file, the key, its value and what is accepted).
     """
-    return read_toml(path, "parameter file")
+    data = read_toml(path, "parameter file")
+    return load(params_schema(street=street), data, f"parameter file {str(path)!r}")
 
 
-def _check_keys(table: dict, allowed, where: str):
-    unknown = sorted(set(table) - set(allowed))
-    if unknown:
-        raise ValueError(f"unknown key(s) {unknown} in {where}; accepted: {sorted(allowed)}")
+@functools.cache
+def params_schema(*, street: bool = True) -> Table:
+    """The schema of a `--params` file: `[vehicle]`, `[road]` (and `[street]`) tables.
+
+    `[vehicle]` holds `Vehicle` fields and `[road]` `HumpRoad` fields, as the classes name
+    them (numbers; the switches `true` or `false`; `rear_wheel` "lag" or "seed"); the
+    classes check their ranges. `[street]` holds the options of a street of standard humps
+    (`add_road_arguments`), with `_` for `-` and the profile's fields in `[street.hump]`.
+    """
+    from ..model.vehicle import Vehicle
+    from ..road.seed import HumpRoad
+
+    keys = (Key("vehicle", fields_table(Vehicle), default={},
+                help="fields of jaxhump.Vehicle, over the --vehicle-preset"),
+            Key("road", fields_table(HumpRoad), default={},
+                help="fields of the seed's road jaxhump.HumpRoad"))
+    if street:
+        keys += (Key("street", STREET_TABLE, default={},
+                     help="a street of standard humps, as the street options give it"),)
+    return Table(keys, noun="table")
 
 
 def add_param_arguments(parser) -> None:
@@ -62,11 +91,25 @@ def _parse_pairs(pairs, where: str) -> dict:
     return out
 
 
+def _check_pairs(pairs: dict, cls, where: str) -> None:
+    """Refuse command-line KEY=VALUE pairs that name no field of `cls`, or give no number."""
+    accepted = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(pairs) - set(accepted))
+    if unknown:
+        raise ValueError(f"unknown key(s) {unknown} in {where} parameters; accepted: "
+                         f"{sorted(accepted)}")
+    # Named here: the fields' converters would only say "could not convert string to float".
+    for key, value in pairs.items():
+        if key != "rear_wheel" and not isinstance(value, (int, float)):
+            raise ValueError(f"{where} parameter {key} = {value!r} is not a number")
+
+
 def params_from_args(args, road_defaults: dict | None = None):
     """Build the vehicle and road from a preset, a TOML file and KEY=VALUE overrides.
 
     The vehicle starts from `--vehicle-preset` (default the seed's Table 1); the TOML
-    file's fields override it and the KEY=VALUE pairs win over both.
+    file's fields (checked by `load_params`) override it and the KEY=VALUE pairs win over
+    both.
 
     Returns:
         `(Vehicle, HumpRoad)`.
@@ -76,21 +119,15 @@ def params_from_args(args, road_defaults: dict | None = None):
 
     vehicle_kw, road_kw = {}, dict(road_defaults or {})
     if getattr(args, "params", None):
-        data = load_params(args.params)
         # A [street] table only where the command has the street options to read it.
-        tables = ["vehicle", "road"] + (["street"] if hasattr(args, "profile") else [])
-        _check_keys(data, tables, f"{args.params} (top-level tables)")
-        vehicle_kw.update(data.get("vehicle", {}))
-        road_kw.update(data.get("road", {}))
-    vehicle_kw.update(_parse_pairs(args.vehicle, "--vehicle"))
-    road_kw.update(_parse_pairs(args.road, "--road"))
-    _check_keys(vehicle_kw, [f.name for f in dataclasses.fields(Vehicle)], "vehicle parameters")
-    _check_keys(road_kw, [f.name for f in dataclasses.fields(HumpRoad)], "road parameters")
-    # Named here: the fields' converters would only say "could not convert string to float".
-    for where, kw in (("vehicle", vehicle_kw), ("road", road_kw)):
-        for key, value in kw.items():
-            if key != "rear_wheel" and value is not None and not isinstance(value, (int, float)):
-                raise ValueError(f"{where} parameter {key} = {value!r} is not a number")
+        data = load_params(args.params, street=hasattr(args, "profile"))
+        vehicle_kw.update(data["vehicle"])
+        road_kw.update(data["road"])
+    for where, option, cls, kw in (("vehicle", "--vehicle", Vehicle, vehicle_kw),
+                                   ("road", "--road", HumpRoad, road_kw)):
+        pairs = _parse_pairs(getattr(args, where), option)
+        _check_pairs(pairs, cls, where)
+        kw.update(pairs)
     name = getattr(args, "vehicle_preset", None)
     if name is None:
         return Vehicle(**vehicle_kw), HumpRoad(**road_kw)
@@ -110,17 +147,46 @@ _PROFILE_CLASSES = {"round-top": "RoundTop", "sinusoidal": "Sinusoidal", "flat-t
 ENVELOPING_NAMES = ("none", "moving_average", "tandem_cam")
 #: `--hump` names that stand for a profile's field (`height=0.075` is `h=0.075`).
 _HUMP_ALIASES = {"height": "h"}
-#: The options of a street (TOML keys of a `[street]` table: the same names, `_` for `-`).
-_STREET_KEYS = ("profile", "hump", "humps", "spacing", "positions", "first_at", "enveloping",
-                "contact_length", "tyre_radius", "slow_to", "slow_from", "braking",
-                "acceleration")
+
+
+def _positive(unit: str) -> Number:
+    return Number(lo=0.0, lo_open=True, unit=unit)
+
+
+def _hyphens(name: str) -> str:
+    """A profile's name as `--profile` spells it (`_` may stand for `-`)."""
+    return name.replace("_", "-")
+
+
+#: A `[street]` table of a `--params` file: the street options, `_` for `-`. The command
+#: line's options win over the table, and the table over `_STREET_DEFAULTS`.
+STREET_TABLE = Table((
+    Key("profile", Text(PROFILE_NAMES, fold=_hyphens, note="_ may stand for -"),
+        help="hump profile (seed: the seed's trapezoids of [road])"),
+    Key("hump", Table(extra=Number(), noun="field"),
+        help="the profile's fields, m (n_bars a count; height stands for h), checked for "
+        "the profile"),
+    Key("humps", Number(lo=1, integer=True), help="number of equally spaced humps (1)"),
+    Key("spacing", _positive("m"), help="start-to-start distance of the humps, m"),
+    Key("positions", ListOf(Number(unit="m"), min_len=1),
+        help="where each hump starts, m (instead of humps and spacing)"),
+    Key("first_at", Number(unit="m"), help="where the first hump starts, m (20)"),
+    Key("enveloping", Text(ENVELOPING_NAMES), help="tyre enveloping (none)"),
+    Key("contact_length", _positive("m"), help="tyre contact length, m (0.2)"),
+    Key("tyre_radius", _positive("m"), help="unloaded tyre radius of the tandem cams, m (0.3)"),
+    Key("slow_to", _positive("km/h"), help="speed the driver brakes to for every hump, km/h"),
+    Key("slow_from", _positive("km/h"), help="cruising speed of the slow_to profile, km/h (50)"),
+    Key("braking", _positive("m/s^2"), help="deceleration before each hump, m/s^2 (1.5)"),
+    Key("acceleration", _positive("m/s^2"), help="acceleration after each hump, m/s^2 (1.0)"),
+))
+_STREET_KEYS = STREET_TABLE.names
 _STREET_DEFAULTS = {"humps": 1, "first_at": 20.0, "enveloping": "none", "contact_length": 0.2,
                     "tyre_radius": 0.3, "slow_from": 50.0, "braking": 1.5,
                     "acceleration": 1.0}
 
 
 def _profile_name(text: str) -> str:
-    name = str(text).replace("_", "-")
+    name = _hyphens(str(text))
     if name not in PROFILE_NAMES:
         raise ValueError(f"--profile = {text!r} is not one of {', '.join(PROFILE_NAMES)}")
     return name
@@ -185,21 +251,29 @@ def add_road_arguments(parser) -> None:
                    help="acceleration after each hump with --slow-to, m/s^2 (default 1.0)")
 
 
+def _hump_table(name: str) -> Table:
+    """The `[street.hump]` table of profile `name`: its fields, and `height` for `h`."""
+    from ..road import profiles
+
+    fields = [f.name for f in dataclasses.fields(getattr(profiles, _PROFILE_CLASSES[name]))]
+    aliases = [alias for alias, field in _HUMP_ALIASES.items() if field in fields]
+    return Table(tuple(Key(field, Number()) for field in fields + aliases),
+                 noun=f"field of a {name} hump")
+
+
 def _street_settings(args) -> dict:
     """The street options: the command line over a `[street]` TOML table over the defaults."""
     table = {}
     if getattr(args, "params", None):
-        table = dict(load_params(args.params).get("street", {}))
-        _check_keys(table, _STREET_KEYS, f"{args.params} [street] table")
+        table = dict(load_params(args.params)["street"])
         if "hump" in table:
+            # The fields are those of the profile that the command line or the table names.
+            name = _hyphens(str(getattr(args, "profile", None) or table.get("profile")))
             hump = table["hump"]
-            if not isinstance(hump, dict):
-                raise ValueError(f"{args.params} [street] hump must be a table of the "
-                                 f"profile's fields, got {hump!r}")
+            if name in _PROFILE_CLASSES:
+                hump = load(_hump_table(name), hump, f"parameter file {str(args.params)!r}",
+                            at=("street", "hump"))
             table["hump"] = {_HUMP_ALIASES.get(k, k): v for k, v in hump.items()}
-        if "positions" in table and not isinstance(table["positions"], list):
-            raise ValueError(f"{args.params} [street] positions must be a list of numbers (m), "
-                             f"got {table['positions']!r}")
     given = {k: getattr(args, k, None) for k in _STREET_KEYS if k != "hump"}
     settings = dict(_STREET_DEFAULTS) | table | {k: v for k, v in given.items() if v is not None}
     pairs = _parse_pairs(getattr(args, "hump", []), "--hump")

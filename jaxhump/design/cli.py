@@ -6,7 +6,7 @@ building its parser imports no JAX.
 
 from __future__ import annotations
 
-_SEARCH_KEYS = ("starts", "steps", "learning_rate", "seed", "step_kmh", "lyapunov")
+from jaxhump.core.schema import load
 
 
 def register(sub) -> None:
@@ -29,8 +29,8 @@ def register(sub) -> None:
     p.add_argument("--spec", metavar="FILE",
                    help="street design: TOML with [street] (profile, target_kmh, n_humps, "
                    "[street.initial], [street.bounds], design, ...), [[fleet]] (vehicle, role, "
-                   "metric, threshold, speeds_kmh, ...) and [search] (steps, inner, "
-                   "learning_rate, step_kmh); command-line options win")
+                   "metric, threshold, speeds_kmh, ...) and [search] (starts, screen, seed, "
+                   "steps, inner, learning_rate, step_kmh); command-line options win")
     p.add_argument("--profile", choices=["round-top", "sinusoidal", "flat-top", "trapezoid"],
                    help="street design with this standard profile (default fleet: small car, "
                    "mid-size car, van)")
@@ -61,11 +61,16 @@ def register(sub) -> None:
                    help="metric level of bad vibration, m/s^2 (default 0.315)")
     p.add_argument("--n-speeds", type=int, help="legal speeds in the objective (default 8)")
     p.add_argument("--n-phases", type=int, help="start phases per speed (default 2)")
-    p.add_argument("--starts", type=int, help="search starts, run together (default 4)")
+    p.add_argument("--starts", type=int, help="search starts, run together (default 8 for a "
+                   "street, 4 for the seed layout)")
+    p.add_argument("--screen", type=int, help="designs of a Latin hypercube over the whole box "
+                   "evaluated first; the starts begin at the initial design and the best of "
+                   "them (default 48 for a street, 0 for the seed layout)")
     p.add_argument("--steps", type=int, help="Adam steps per start (default 60; 40 for a street "
                    "design)")
     p.add_argument("--learning-rate", type=float, help="Adam step size (default 0.15)")
-    p.add_argument("--seed", type=int, help="seed of the extra start points (default 0)")
+    p.add_argument("--seed", type=int, help="seed of the screen and the extra start points "
+                   "(default 0)")
     p.add_argument("--dt", type=float,
                    help="fixed RK4 step of the objective's solve, s (default 0.001)")
     p.add_argument("--step-kmh", type=float, help="speed spacing of the verification scan "
@@ -86,22 +91,13 @@ def register(sub) -> None:
 
 
 def _config(path) -> dict:
+    """The `[design]` table of a design file, checked by `jaxhump.design.schema`."""
     from jaxhump.cli import read_toml
 
+    from .schema import DESIGN_FILE
+
     data = read_toml(path, "design file")
-    unknown = sorted(set(data) - {"design"})
-    if unknown:
-        raise ValueError(f"unknown table(s) {unknown} in {path}; accepted: ['design']")
-    return dict(data.get("design", {}))
-
-
-_STREET_KEYS = {"profile", "target_kmh", "n_humps", "verify_humps", "initial", "bounds",
-                "design", "crossing_kmh", "between_kmh", "acceleration", "braking",
-                "spacing_weight", "x_seat", "approach", "settle", "dt", "smoothing",
-                "softness", "enveloping_m"}
-_FLEET_KEYS = {"vehicle", "role", "metric", "threshold", "speeds_kmh", "n_speeds", "maximise",
-               "search_kmh", "weight"}
-_STREET_SEARCH_KEYS = {"steps", "inner", "learning_rate", "step_kmh"}
+    return load(DESIGN_FILE, data, f"design file {str(path)!r}")["design"]
 
 
 #: Options of the width/duty design that a street design refuses (dest, flag).
@@ -110,8 +106,8 @@ _SEED_ONLY = (("config", "--config"), ("v_min", "--v-min"), ("v_limit", "--v-lim
               ("height_bounds", "--height-bounds"), ("initial", "--initial"),
               ("metric", "--metric"), ("aggregate", "--aggregate"),
               ("above_weight", "--above-weight"), ("band_threshold", "--threshold"),
-              ("n_speeds", "--n-speeds"), ("n_phases", "--n-phases"), ("starts", "--starts"),
-              ("seed", "--seed"), ("dt", "--dt"), ("lyapunov", "--no-lyapunov"),
+              ("n_speeds", "--n-speeds"), ("n_phases", "--n-phases"), ("dt", "--dt"),
+              ("lyapunov", "--no-lyapunov"),
               ("params", "--params"), ("vehicle", "--vehicle"), ("road", "--road"))
 
 
@@ -130,58 +126,28 @@ def street_problem_from_args(args):
         raise ValueError(f"{', '.join(seed_only)} belong to the width/duty design of the seed "
                          f"layout, not to a street design (--spec or --profile): drop them, "
                          f"or drop --spec/--profile")
-    spec = read_toml(args.spec, "street spec") if args.spec else {}
-    unknown = sorted(set(spec) - {"street", "fleet", "search"})
-    if unknown:
-        raise ValueError(f"unknown table(s) {unknown} in {args.spec}; accepted: "
-                         f"['street', 'fleet', 'search']")
-    street = dict(spec.get("street", {}))
-    bad = sorted(set(street) - _STREET_KEYS)
-    if bad:
-        raise ValueError(f"unknown [street] key(s) {bad} in {args.spec}; accepted: "
-                         f"{sorted(_STREET_KEYS)}")
-    search = dict(spec.get("search", {}))
-    bad = sorted(set(search) - _STREET_SEARCH_KEYS)
-    if bad:
-        raise ValueError(f"unknown [search] key(s) {bad} in {args.spec}; accepted: "
-                         f"{sorted(_STREET_SEARCH_KEYS)}")
+    from .schema import STREET_SEARCH_TABLE, STREET_SPEC
+
+    spec = {"street": {}, "search": {}}
+    if args.spec:
+        spec = load(STREET_SPEC, read_toml(args.spec, "street spec"),
+                    f"street spec {str(args.spec)!r}")
+    street, search = dict(spec["street"]), dict(spec["search"])
     for key, value in (("profile", args.profile), ("target_kmh", args.target_kmh)):
         if value is not None:
             street[key] = value
-    for key in ("steps", "inner", "learning_rate", "step_kmh"):
+    for key in STREET_SEARCH_TABLE.names:
         value = getattr(args, key, None)
         if value is not None:
             search[key] = value
     from .street import Requirement, StreetProblem, fleet_for
 
-    target = street.get("target_kmh", 30.0)
-    fleet = spec.get("fleet")
     if args.vehicle_preset:
-        fleet = None
-        reqs = fleet_for(args.vehicle_preset, target)
-    elif fleet is not None:
-        if not isinstance(fleet, list) or not fleet:
-            raise ValueError(f"[[fleet]] in {args.spec} must be a list of tables, one per "
-                             f"requirement")
-        reqs = []
-        for i, entry in enumerate(fleet):
-            bad = sorted(set(entry) - _FLEET_KEYS)
-            if bad:
-                raise ValueError(f"unknown key(s) {bad} in [[fleet]] entry {i} of {args.spec}; "
-                                 f"accepted: {sorted(_FLEET_KEYS)}")
-            missing = sorted({"vehicle", "role"} - set(entry))
-            if missing:
-                raise ValueError(f"[[fleet]] entry {i} of {args.spec} lacks {missing}")
-            entry = dict(entry)
-            if "speeds_kmh" in entry:
-                entry["speeds_kmh"] = tuple(entry["speeds_kmh"])
-            reqs.append(Requirement(**entry))
+        reqs = fleet_for(args.vehicle_preset, street.get("target_kmh", 30.0))
+    elif "fleet" in spec:
+        reqs = [Requirement(**entry) for entry in spec["fleet"]]
     else:
         reqs = None
-    if "design" in street:
-        street["design"] = tuple(street["design"])
-    if "bounds" in street:
-        street["bounds"] = {k: tuple(v) for k, v in dict(street["bounds"]).items()}
     envelope = street.pop("enveloping_m", 0.2)
     import jaxhump
 
@@ -191,25 +157,20 @@ def street_problem_from_args(args):
 
 def problem_from_args(args):
     """The `DesignProblem` and search settings of parsed command-line arguments."""
-    import dataclasses
-
     from jaxhump.cli import params_from_args
 
+    from .schema import SEARCH_KEYS
     from .seed_problem import DesignProblem
 
     kw = _config(args.config) if args.config else {}
     for name in ("v_min", "v_limit", "width_bounds", "duty_bounds", "height_bounds", "metric",
                  "aggregate", "above_weight", "band_threshold", "n_speeds", "n_phases",
-                 "starts", "steps", "learning_rate", "seed", "step_kmh", "lyapunov", "dt"):
+                 "starts", "screen", "steps", "learning_rate", "seed", "step_kmh", "lyapunov",
+                 "dt"):
         value = getattr(args, name, None)
         if value is not None:
             kw[name] = value
-    search_kw = {k: kw.pop(k) for k in _SEARCH_KEYS if k in kw}
-    allowed = {f.name for f in dataclasses.fields(DesignProblem)} - {"vehicles", "road"}
-    unknown = sorted(set(kw) - allowed)
-    if unknown:
-        raise ValueError(f"unknown design key(s) {unknown}; accepted: "
-                         f"{sorted(allowed | set(_SEARCH_KEYS))}")
+    search_kw = {k: kw.pop(k) for k in SEARCH_KEYS if k in kw}
     for key in ("width_bounds", "duty_bounds", "height_bounds", "window"):
         if key in kw and kw[key] is not None:
             kw[key] = tuple(kw[key])

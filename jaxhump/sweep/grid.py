@@ -19,6 +19,7 @@ sorted here. The grid is cut into rectangular blocks of a fixed number of points
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from collections.abc import Mapping, Sequence
 
@@ -26,12 +27,15 @@ import numpy as np
 
 from ..comfort.metrics import METRICS
 from ..core.files import read_toml
+from ..core.schema import Key, ListOf, Number, OneOf, Table, Text, fields_table, load
 from ..core.validation import check_int, check_real, check_solver_options
+from ..model.vehicle import Vehicle
 from ..road.seed import HumpRoad
 from ..road.street import Street
 
-__all__ = ["SweepGrid", "SweepSettings", "load_sweep_config", "block_shape", "AXES",
-           "STREET_AXES", "PROFILES", "SWEEP_METRICS", "MAX_GRID_POINTS", "street_layout"]
+__all__ = ["SweepGrid", "SweepSettings", "load_sweep_config", "sweep_schema", "block_shape",
+           "AXES", "STREET_AXES", "PROFILES", "SWEEP_METRICS", "MAX_GRID_POINTS",
+           "street_layout"]
 
 #: Most points a grid may hold. The store's bookkeeping (the `done` record, the list of
 #: blocks) is held in memory, and at about 100 points/s per core a grid of this size is
@@ -92,9 +96,13 @@ def _profiles() -> dict:
 PROFILES = _profiles()
 
 
+def _spelt(name: str) -> str:
+    return name.strip().lower().replace("-", "_")
+
+
 def profile_name(name: str) -> str:
     """The profile's sweep name from `name` ("round_top", "round-top"), or a `ValueError`."""
-    key = str(name).strip().lower().replace("-", "_")
+    key = _spelt(str(name))
     if key not in PROFILES:
         raise ValueError(f"profile = {name!r} is not one of {list(PROFILES)}")
     return key
@@ -195,6 +203,108 @@ def street_at(street: Street, values: Mapping) -> Street:
     return dataclasses.replace(street, humps=(hump,) * n, positions=positions)
 
 
+# --------------------------------------------------------------------------- schema
+
+
+@functools.cache
+def _range_table(unit: str) -> Table:
+    """A range of an axis's values: `{start, stop, step}` or `{start, stop, num}`."""
+    unit = "" if unit == "1" else unit
+    return Table((Key("start", Number(unit=unit), required=True, help="first value"),
+                  Key("stop", Number(unit=unit), required=True,
+                      help="last value (included when it lies on the step's grid)"),
+                  Key("step", Number(lo=0.0, lo_open=True, unit=unit), help="spacing"),
+                  Key("num", Number(lo=1, hi=MAX_GRID_POINTS, integer=True),
+                      help="number of values, ends included")),
+                 exactly_one=("step", "num"))
+
+
+def _axis(unit: str, lo=None, hi=None, lo_open=False, hi_open=False) -> OneOf:
+    """What a grid axis takes: a number, a list of numbers, a range table or a string."""
+    value = Number(lo, hi, lo_open, hi_open, "" if unit == "1" else unit)
+    return OneOf(value, ListOf(value, min_len=1), _range_table(unit),
+                 Text(note="'45,50,55', 'START:STOP:STEP' or 'START:STOP:num=N'"))
+
+
+def _grid_table(axes: Mapping, extra=None) -> Table:
+    """A `[grid]` table of the axes `axes` (name -> (unit, long name, lo, hi, lo_open,
+    hi_open)), each in its unit and range, and of any other axis of kind `extra`."""
+    return Table(tuple(Key(name, _axis(unit, lo, hi, lo_open, hi_open), help=long_name)
+                       for name, (unit, long_name, lo, hi, lo_open, hi_open) in axes.items()),
+                 extra=extra, noun="grid axis")
+
+
+#: The `[grid]` of a sweep over a street whose profile is known when the grid is built: any
+#: axis name is taken here, and `SweepGrid` refuses those the street does not have.
+_STREET_GRID = _grid_table({"speed": AXES["speed"]}, extra=_axis(""))
+
+
+def _street_road_table(fields) -> Table:
+    """The `[road]` of a sweep over a street: the street's layout and the fixed fields
+    `fields` of its profile (the profile checks their ranges)."""
+    return Table((
+        Key("profile", Text(tuple(PROFILES), fold=_spelt, note="- may stand for _"),
+            help="the hump profile of the street"),
+        Key("n_humps", Number(lo=1, integer=True), help="number of humps (1)"),
+        Key("spacing", Number(lo=0.0, lo_open=True, unit="m"),
+            help="start-to-start distance of the humps, m"),
+        Key("first_at", Number(unit="m"), help="where the first hump starts, m (20)"),
+        Key("enveloping", Text(("none", "moving_average", "tandem_cam")),
+            help="tyre enveloping (none)"),
+        Key("contact_length", Number(lo=0.0, lo_open=True, unit="m"),
+            help="contact length of the moving_average enveloping, m"),
+    ) + tuple(Key(name, Number(), help="a fixed field of the profile") for name in fields))
+
+
+#: The `[sweep]` table of a sweep configuration: `SweepSettings` fields and `chunk_size`.
+SETTINGS_TABLE = Table((
+    Key("t_end", Number(lo=0.0, lo_open=True, unit="s"), help="simulated time of each point"),
+    Key("t_transient", Number(lo=0.0, unit="s"), help="start of the metrics' window"),
+    Key("dt_save", Number(lo=0.0, lo_open=True, unit="s"), help="spacing of the saved states"),
+    Key("dt", Number(lo=0.0, lo_open=True, unit="s"), help="fixed RK4 step (else adaptive)"),
+    Key("rtol", Number(lo=0.0, lo_open=True), help="relative tolerance of the solver"),
+    Key("atol", Number(lo=0.0, lo_open=True), help="absolute tolerance of the solver"),
+    Key("max_steps", Number(lo=1, integer=True), help="solver step limit"),
+    Key("x0", Text(("equilibrium", "seed")), help="initial state"),
+    Key("metrics", ListOf(Text(SWEEP_METRICS, note=", ".join(
+        f"{old!r} is called {new!r} now" for old, new in LEGACY_METRICS.items())), min_len=1),
+        help="the metrics stored"),
+    Key("seat", Number(unit="m"), help="seat position ahead of the centre of mass"),
+    Key("t_settle", Number(lo=0.0, unit="s"), help="record kept after a street's passage"),
+    Key("window", Text(STREET_WINDOWS), help="window of a street's metrics"),
+    Key("chunk_size", Number(lo=1, integer=True), help="points per block"),
+))
+
+
+def sweep_schema(profile: str | None = None) -> Table:
+    """The schema of a sweep configuration: `[grid]`, `[sweep]`, `[vehicle]` and `[road]`.
+
+    Over the seed's hump road (`profile` None) `[road]` holds `HumpRoad` fields and `[grid]`
+    the axes of `AXES`. With `profile`, the `[road] profile` of the file, the sweep is over
+    a street of that profile: `[road]` holds its layout and fixed fields, and `[grid]` the
+    speed and the profile's axes of `STREET_AXES` (all of them, for a name that is not a
+    profile: the `profile` key refuses it).
+    """
+    if profile is None:
+        grid, road = _grid_table(AXES), fields_table(HumpRoad)
+    else:
+        key = _spelt(profile) if isinstance(profile, str) else None
+        if key in PROFILES:
+            axes = [*profile_fields(PROFILES[key]), "spacing"]
+            fields = [f.name for f in dataclasses.fields(PROFILES[key])]
+        else:
+            axes = list(STREET_AXES)
+            fields = sorted({f.name for cls in PROFILES.values() for f in dataclasses.fields(cls)})
+        grid = _grid_table({"speed": AXES["speed"]} | {name: STREET_AXES[name] for name in axes})
+        road = _street_road_table(fields)
+    return Table((Key("grid", grid, default={}, help="the swept axes and their values"),
+                  Key("sweep", SETTINGS_TABLE, default={}, help="numerical settings"),
+                  Key("vehicle", fields_table(Vehicle), default={},
+                      help="fields of jaxhump.Vehicle"),
+                  Key("road", road, default={}, help="the road's fixed values")),
+                 noun="table")
+
+
 # --------------------------------------------------------------------------- grid
 
 
@@ -226,21 +336,13 @@ def parse_axis(name: str, spec, table=None) -> np.ndarray:
                 raise ValueError(
                     f"{name} = {spec!r} is not a number or a list of numbers"
                 ) from None
+    unit, _, lo, hi, lo_open, hi_open = (AXES if table is None else table)[name]
     if isinstance(spec, Mapping):
-        keys = set(spec)
-        if not ({"start", "stop"} <= keys and len(keys & {"step", "num"}) == 1
-                and keys <= {"start", "stop", "step", "num"}):
-            raise ValueError(
-                f"{name}: a range needs 'start', 'stop' and one of 'step' or 'num', "
-                f"got keys {sorted(keys)}"
-            )
-        check_real(f"{name} start", spec["start"])
-        check_real(f"{name} stop", spec["stop"])
+        spec = load(_range_table(unit), spec, at=(name,))
         start, stop = float(spec["start"]), float(spec["stop"])
         if stop < start:
             raise ValueError(f"{name}: range bounds reversed, start = {start:g} > stop = {stop:g}")
         if "step" in spec:
-            check_real(f"{name} step", spec["step"], lo=0.0, lo_open=True)
             step = float(spec["step"])
             # Counted before any array is made: a tiny step would ask for terabytes.
             n_est = (stop - start) / step + 1.0
@@ -255,7 +357,6 @@ def parse_axis(name: str, spec, table=None) -> np.ndarray:
             values = start + step * np.arange(n)
         else:
             num = spec["num"]
-            check_int(f"{name}: num", num, 1, MAX_GRID_POINTS)
             if num > 1 and stop == start:
                 raise ValueError(
                     f"{name}: num = {num} points in the empty range [{start:g}, {stop:g}]"
@@ -270,7 +371,6 @@ def parse_axis(name: str, spec, table=None) -> np.ndarray:
             ) from None
     if values.ndim != 1 or values.size == 0:
         raise ValueError(f"{name}: empty list of values (accepted: one or more numbers)")
-    unit, _, lo, hi, lo_open, hi_open = (AXES if table is None else table)[name]
     check_real(name, values, lo=lo, hi=hi, lo_open=lo_open, hi_open=hi_open,
                unit="" if unit == "1" else unit)
     values = np.sort(values)
@@ -378,15 +478,16 @@ class SweepGrid:
 
     @classmethod
     def from_dict(cls, spec: Mapping, *, road: HumpRoad | Street | None = None) -> "SweepGrid":
-        """A grid from a mapping of axis names to specs (a TOML `[grid]` table)."""
-        if not isinstance(road, Street):
-            unknown = sorted(set(spec) - set(AXES))
-            if unknown:
-                raise ValueError(f"unknown grid axis/axes {unknown}; accepted: {list(AXES)}")
+        """A grid from a mapping of axis names to specs, checked as a TOML `[grid]` table.
+
+        Over a street, the axes its profile has are checked when the grid is built.
+        """
+        spec = load(_STREET_GRID if isinstance(road, Street) else _grid_table(AXES), spec,
+                    at=("grid",))
         if spec.get("speed") is None:
             raise ValueError("speed: the grid needs speeds, km/h (none given: give --speed or "
                              "'speed' in the [grid] table)")
-        return cls(**dict(spec), road=road)
+        return cls(**spec, road=road)
 
     @property
     def road_kind(self) -> str:
@@ -530,33 +631,25 @@ def load_sweep_config(path) -> dict:
     sweeps a street of that profile: its other keys are the profile's fixed fields,
     `n_humps`, `spacing`, `first_at` (m), `enveloping` ("none", "moving_average",
     "tandem_cam") and `contact_length` (m, of the moving average); the `[grid]` axes are
-    then the profile's fields and `spacing` (checked when the grid is built).
+    then the speed, the profile's fields and `spacing`. Every key is checked by the
+    schema of `sweep_schema` before anything is built.
 
     Returns:
-        A dict with keys "grid", "sweep", "vehicle", "road" (tables; missing ones empty).
+        A dict with keys "grid", "sweep", "vehicle", "road" (tables; missing ones empty;
+        TOML arrays as tuples).
 
     Raises:
         FileNotFoundError: no such file.
-        ValueError: bad TOML or unknown tables or keys, named.
+        ValueError: bad TOML, or an unknown table or key, or a value of the wrong type or
+            out of range: one line naming the file, the key, its value and what is accepted.
 
     Example:
         >>> cfg = load_sweep_config("sweep.toml")  # doctest: +SKIP
     """
     data = read_toml(path, "sweep configuration")
-    tables = ("grid", "sweep", "vehicle", "road")
-    unknown = sorted(set(data) - set(tables))
-    if unknown:
-        raise ValueError(f"unknown table(s) {unknown} in {path}; accepted: {list(tables)}")
-    out = {t: dict(data.get(t, {})) for t in tables}
-    unknown = sorted(set(out["grid"]) - set(AXES))
-    if unknown and "profile" not in out["road"]:
-        raise ValueError(f"unknown grid axis/axes {unknown} in {path}; accepted: {list(AXES)}")
-    allowed = [f.name for f in dataclasses.fields(SweepSettings)] + ["chunk_size"]
-    unknown = sorted(set(out["sweep"]) - set(allowed))
-    if unknown:
-        raise ValueError(f"unknown key(s) {unknown} in [sweep] of {path}; accepted: {allowed}")
-    return out
-
+    road = data.get("road")
+    profile = road.get("profile") if isinstance(road, Mapping) else None
+    return load(sweep_schema(profile), data, f"sweep configuration {str(path)!r}")
 
 
 # --------------------------------------------------------------------------- blocks
