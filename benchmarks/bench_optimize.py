@@ -39,7 +39,7 @@ import json, sys, time
 import jax, jax.numpy as jnp, numpy as np, optax
 import jaxhump, optimize
 try:  # the one search of every design problem
-    from jaxhump.design.search import start_points, step_function
+    from jaxhump.design.multistart import start_points, step_function
 
     def make_step(obj, opt):
         step = step_function(obj, opt)

@@ -83,3 +83,17 @@ def test_the_lower_layers_never_import_the_design_package():
         for module, names, line in _imports(path):
             assert _layer(module) != "design" and not (module == "jaxhump" and "design" in names), \
                 f"{path.relative_to(PACKAGE)}:{line}"
+
+
+def test_no_module_shadows_a_public_name_of_its_package():
+    # Importing `package.name` binds the module as the package's attribute `name`, over a
+    # public function of that name (`jaxhump.design.search` the function, not a module).
+    import importlib
+
+    for package in ("jaxhump", "jaxhump.design"):
+        module = importlib.import_module(package)
+        folder = PACKAGE.parent.joinpath(*package.split("."))
+        modules = {p.stem for p in folder.glob("*.py")} | {p.name for p in folder.iterdir()
+                                                          if (p / "__init__.py").is_file()}
+        public = set(module.__all__) - {"vehicles", "presets"}  # namespaces by design
+        assert not modules & public, f"{package}: modules {sorted(modules & public)}"

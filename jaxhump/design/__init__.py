@@ -22,7 +22,7 @@ _EXPORTS = {
     ".seed_design": ("DesignReport", "design", "objective_map"),
     ".seed_objective": ("Objective",),
     ".seed_problem": ("VARIABLES", "DesignProblem", "from_box", "to_box"),
-    ".search": ("SearchResult", "search", "start_points", "street_search", "StreetSearch"),
+    ".multistart": ("SearchResult", "search", "start_points", "street_search", "StreetSearch"),
     ".seed_verify": ("Verification", "largest_lyapunov", "scan_metric", "verify"),
     ".street": ("PROFILE_KINDS", "STREET_METRICS", "Requirement", "StreetProblem",
                  "default_fleet", "fleet_for", "iso_threshold"),

@@ -12,7 +12,7 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
-from .search import SearchResult, search
+from .multistart import SearchResult, search
 from .seed_objective import Objective
 from .seed_problem import REPORT_KEYS, DesignProblem
 from .seed_verify import Verification, largest_lyapunov, verify

@@ -11,7 +11,7 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
-from .search import SearchResult, search
+from .multistart import SearchResult, search
 from .street import StreetProblem, describe_enveloping
 from .street_objective import StreetObjective
 from .street_verify import StreetVerification, record_length, verification_speeds, verify_street
