@@ -17,7 +17,7 @@ forcing is printed) and its time extrapolated from the measured cost per step.
 
 Run: `python benchmarks/bench_scan.py` (`--quick` for a smoke run). The equal-accuracy
 comparison with compiled adaptive peers (CyRK) and an independent reference is
-`benchmarks/bench_accuracy.py`; the speed claims in the README quote that one.
+`benchmarks/bench_accuracy.py`; the speed claims in docs/performance.md quote that one.
 """
 
 from __future__ import annotations

@@ -85,7 +85,7 @@ def register(sub) -> None:
         "--vehicle-preset", metavar="NAME", action="append", default=None,
         help="a vehicle of the library (`jaxhump vehicles`); several times for a fleet. Street "
         "design: cars get comfort and deterrent requirements, van and truck a pass "
-        "requirement (see the README). Width/duty design: the fleet is averaged, each preset "
+        "requirement (see docs/design.md). Width/duty design: the fleet is averaged, each preset "
         "with the --params and --vehicle overrides")
     p.set_defaults(func=run)
 
