@@ -81,6 +81,8 @@ if TYPE_CHECKING:  # the public names (read by __getattr__ below: add new ones h
     from .core.validation import check_real as check_real
     from .core.validation import check_speeds as check_speeds
     from .model import vehicles as vehicles  # the sourced vehicle presets, a namespace
+    from .model.interface import AbstractVehicleModel as AbstractVehicleModel
+    from .model.quarter_car import QuarterCar as QuarterCar
     from .model.vector_field import STATE_NAMES as STATE_NAMES
     from .model.vector_field import Forces as Forces
     from .model.vector_field import ModelArgs as ModelArgs

@@ -53,7 +53,8 @@ import numpy as np
 
 from ..comfort.metrics import SPEED_ATTRS, metric_attrs, settings_attrs
 from ..core.validation import KMH_TO_MS, check_int, check_real, check_speeds, on_host
-from ..model.vector_field import STATE_NAMES, ModelArgs, vector_field
+from ..model.interface import AbstractVehicleModel
+from ..model.vector_field import ModelArgs, vector_field
 from ..model.vehicle import Vehicle
 from ..numerics.batch import map_chunked, report_failures
 from ..numerics.scan_fixed import (
@@ -223,18 +224,19 @@ def scan_params(ds) -> tuple[Vehicle, HumpRoad]:
 
 
 def _resolve_x0(vehicle, x0, n_speed):
+    n = vehicle.n_states
     if isinstance(x0, str):
-        return np.broadcast_to(np.asarray(initial_state(vehicle, x0)), (n_speed, 8)), x0
+        return np.broadcast_to(np.asarray(initial_state(vehicle, x0)), (n_speed, n)), x0
     arr = np.asarray(x0, dtype=float)
-    if arr.shape == (8,):
+    if arr.shape == (n,):
         initial_state(vehicle, arr)
-        return np.broadcast_to(arr, (n_speed, 8)), "array"
-    if arr.shape == (n_speed, 8):
+        return np.broadcast_to(arr, (n_speed, n)), "array"
+    if arr.shape == (n_speed, n):
         check_real("x0", arr)
         return arr, "array"
     raise ValueError(
-        f"x0 must be 'equilibrium', 'seed', an array of shape (8,) or one state per speed "
-        f"(shape ({n_speed}, 8)); got shape {arr.shape}"
+        f"x0 must be 'equilibrium', 'seed', an array of shape ({n},) or one state per speed "
+        f"(shape ({n_speed}, {n})); got shape {arr.shape}"
     )
 
 
@@ -283,7 +285,7 @@ def _strobe_protocol(road, v_ms, t_transient, t_end, n_points):
 
 
 def scan_speeds(
-    vehicle: Vehicle,
+    vehicle: AbstractVehicleModel,
     road: AbstractRoad,
     speeds_kmh,
     *,
@@ -491,8 +493,9 @@ def scan_speeds(
             "speed": ("speed", speeds, SPEED_ATTRS),
             "point": ("point", np.arange(n_record + 1),
                       {"long_name": "index of the Poincare point", "units": "1"}),
-            "state": ("state", np.array(STATE_NAMES, dtype=object),
-                      {"long_name": "state variable (jaxhump.STATE_NAMES)", "units": "1"}),
+            "state": ("state", np.array(vehicle.state_names, dtype=object),
+                      {"long_name": "state variable (the vehicle model's state_names)",
+                       "units": "1"}),
         },
         attrs={
             **settings_attrs(vehicle, road),

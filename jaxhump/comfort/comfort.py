@@ -96,6 +96,14 @@ def seat_acceleration(result: SimulationResult, x_seat=0.0) -> Float[Array, " n"
     return seat_acc(result.body_acc, result.pitch_acc, result.ys, x_seat)
 
 
+def check_seat(vehicle, seat) -> None:
+    """Refuse a seat position the vehicle model cannot report (`seat_range`), by name."""
+    lo, hi = vehicle.seat_range()
+    if not lo <= float(seat) <= hi:
+        raise ValueError(f"seat = {float(seat):g} m is outside the accepted range [{lo:g}, "
+                         f"{hi:g}] m of a {type(vehicle).__name__} (its seat_range)")
+
+
 def _zone_humps(road: HumpRoad, n_humps, zone_length) -> float:
     if n_humps is not None and zone_length is not None:
         raise ValueError("give n_humps or zone_length, not both")
@@ -299,7 +307,7 @@ def _passage_chunk(vehicle, road, speeds_ms, first, n, options, x_seat, dt, name
     # Each lane integrates its own passage only; its samples are those of the full record.
     def one(v, m0):
         ts = (m0 + jnp.arange(n, dtype=float)) * dt
-        res = solve(vehicle, road, v, jnp.zeros(8, dtype=float), ts[0], ts[-1], ts, options)
+        res = solve(vehicle, road, v, vehicle.rest_state(), ts[0], ts[-1], ts, options)
         t_in, t_out = road.crossing_times(v, vehicle.wheelbase)
         mask = window_mask(ts, jnp.maximum(t_in, 0.0), t_out, "passage")
         record = Record(res.ys, res.body_acc, res.pitch_acc, mask, dt, x_seat)
@@ -311,7 +319,7 @@ def _passage_chunk(vehicle, road, speeds_ms, first, n, options, x_seat, dt, name
 @eqx.filter_jit
 def _comfort_chunk(vehicle, road, speeds_ms, ts, options, window, x_seat, dt, names):
     def one(v):
-        res = solve(vehicle, road, v, jnp.zeros(8, dtype=float), ts[0], ts[-1], ts, options)
+        res = solve(vehicle, road, v, vehicle.rest_state(), ts[0], ts[-1], ts, options)
         t_in, t_out = road.crossing_times(v, vehicle.wheelbase)
         mask = window_mask(ts, jnp.maximum(t_in, 0.0), t_out, window)
         record = Record(res.ys, res.body_acc, res.pitch_acc, mask, dt, x_seat)
@@ -426,6 +434,7 @@ def comfort_vs_speed(
     if record not in ("own", "shared"):
         raise ValueError(f"record = {record!r} is not one of 'own', 'shared'")
     check_model(vehicle, road)
+    check_seat(vehicle, seat)
     road = _placed_road(road, t_on, n_humps, zone_length)
 
     v_ms = speeds * KMH_TO_MS

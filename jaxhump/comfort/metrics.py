@@ -240,12 +240,14 @@ def _attr_value(value):
 def settings_attrs(vehicle, road) -> dict:
     """The settings a result was computed with, as dataset attributes.
 
-    Every field of the vehicle (`vehicle_<name>`) and of the road (`road_<name>`, with
-    `road_type`), and the jaxhump version, so that a stored result says what produced it
+    The vehicle model's class (`vehicle_model`) and every field (`vehicle_<name>`), every
+    field of the road (`road_<name>`, with `road_type`), and the jaxhump version, so that a
+    stored result says what produced it
     (`jaxhump.scan_params` rebuilds the vehicle and road of a scan from them).
     """
-    attrs = {f"vehicle_{f.name}": _attr_value(getattr(vehicle, f.name))
-             for f in dataclasses.fields(vehicle)}
+    attrs = {"vehicle_model": type(vehicle).__name__}
+    attrs.update({f"vehicle_{f.name}": _attr_value(getattr(vehicle, f.name))
+                  for f in dataclasses.fields(vehicle)})
     attrs["road_type"] = type(road).__name__
     for f in dataclasses.fields(road):
         attrs[f"road_{f.name}"] = _attr_value(getattr(road, f.name))

@@ -319,9 +319,12 @@ def stack_vehicles(vehicles) -> jaxhump.Vehicle:
     return jax.tree.map(lambda *leaves: jnp.stack(leaves), *vehicles)
 
 
-def fleet_power_forms(vehicles, smoothing: float = 0.0) -> tuple[bool, ...]:
+def fleet_power_forms(vehicles, smoothing: float = 0.0) -> tuple[bool, ...] | None:
     """One set of `jaxhump.power_forms` right for every vehicle of `vehicles` (concrete):
     the square roots for a spring only where every vehicle's exponent allows them, so that
-    the fleet's solves share one compiled program."""
-    forms = [jaxhump.power_forms(v, smoothing) for v in vehicles]
-    return tuple(all(f[i] for f in forms) for i in range(4))
+    the fleet's solves share one compiled program. Models without such springs (their
+    `power_forms` is None) take no part; None where no vehicle has them."""
+    forms = [f for f in (v.power_forms(smoothing) for v in vehicles) if f is not None]
+    if not forms:
+        return None
+    return tuple(all(f[i] for f in forms) for i in range(len(forms[0])))

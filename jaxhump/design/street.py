@@ -7,7 +7,7 @@ validated data: every field is checked here, once, before anything is compiled, 
 value is refused with its name, its value and the accepted range.
 
 Default bounds, from national practice (sources in `jaxhump.RoundTop` and friends and in
-the README's "Designing a layout"):
+docs/design.md):
 
 - height 25-100 mm: the UK Highways (Road Humps) Regulations 1999;
 - hump length at least 0.9 m (the same Regulations); round-top up to 8 m and sinusoidal
@@ -237,7 +237,7 @@ def fleet_for(names, target_kmh: float = 30.0) -> tuple[Requirement, ...]:
     most 0.35 g from half the target speed up to it; and `deterrent`: at least 0.5 g at 20
     km/h above the target. A van or truck gets `pass`: MTVV within ISO 2631-1
     "uncomfortable" (at most 1.6 m/s^2) at 2/3 of the target speed. All three thresholds
-    are judgements (the README says why).
+    are judgements (docs/design.md says why).
 
     Args:
         names: preset names of `jaxhump.vehicles`, each at most once.
@@ -324,7 +324,8 @@ class StreetProblem:
         spacing_weight: weight of `100 m / spacing` (the humps per 100 m) in the objective.
         enveloping: tyre model of every solve, a `jaxhump.MovingAverage` or `TandemCam`
             (default `MovingAverage(0.2)`, a car tyre's contact length), or None.
-        vehicles: `{name: jaxhump.Vehicle}` for fleet names that are not presets (or to
+        vehicles: `{name: vehicle model}` (a `jaxhump.Vehicle`, `jaxhump.QuarterCar`, any
+            `jaxhump.AbstractVehicleModel`) for fleet names that are not presets (or to
             replace a preset), default none.
         x_seat: seat position ahead of the centre of mass, m.
         approach: road before the hump at the start of a record, m (>= the enveloping reach).
@@ -451,8 +452,9 @@ class StreetProblem:
         # Every vehicle is built now, so that a bad preset fails before compilation.
         custom = dict(self.vehicles or {})
         for name, veh in custom.items():
-            if not isinstance(veh, jaxhump.Vehicle):
-                raise TypeError(f"vehicles[{name!r}] must be a jaxhump.Vehicle, got "
+            if not isinstance(veh, jaxhump.AbstractVehicleModel):
+                raise TypeError(f"vehicles[{name!r}] must be a vehicle model (jaxhump.Vehicle, "
+                                f"jaxhump.QuarterCar, ...), got "
                                 f"{type(veh).__name__}")
         presets = jaxhump.vehicles.vehicle_preset_names()
         built = {}
@@ -557,7 +559,7 @@ class StreetProblem:
         return xs, np.asarray(z)
 
     # -- the fleet --------------------------------------------------------------------------
-    def vehicle(self, name: str) -> jaxhump.Vehicle:
+    def vehicle(self, name: str) -> jaxhump.AbstractVehicleModel:
         return self._vehicles[name]
 
     @property

@@ -158,7 +158,7 @@ class StreetObjective:
         return jnp.stack([peak, mtvv, vdv])[kind]
 
     def _sample(self, x, vehicle, speed_ms, tau, kind, lower):
-        res = jaxhump.solve(vehicle, self.problem.street(x, 1), speed_ms, jnp.zeros(8), 0.0,
+        res = jaxhump.solve(vehicle, self.problem.street(x, 1), speed_ms, vehicle.rest_state(), 0.0,
                             self.t_end, None, self.options)
         m = self._metric(res, res.ys, res.body_acc, res.pitch_acc, tau, kind, lower)
         return m, res.ok & jnp.isfinite(m)
@@ -173,7 +173,8 @@ class StreetObjective:
 
         res, dot = jaxhump.solve_with_tangents(vehicle, street, x[idx],
                                                jnp.eye(idx.size, dtype=float), speed_ms,
-                                               jnp.zeros(8), 0.0, self.t_end, self.options)
+                                               vehicle.rest_state(), 0.0, self.t_end,
+                                               self.options)
 
         def metric(ys, body_acc, pitch_acc):
             return self._metric(res, ys, body_acc, pitch_acc, tau, kind, lower)

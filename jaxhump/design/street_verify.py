@@ -82,7 +82,8 @@ def _scan_fn(problem: StreetProblem, t_end: float, dt: float):
 
     def one(x, vehicle, speed_ms, options):
         street = problem.street(x, nh)
-        res = jaxhump.solve(vehicle, street, speed_ms, jnp.zeros(8), 0.0, ts[-1], ts, options)
+        res = jaxhump.solve(vehicle, street, speed_ms, vehicle.rest_state(), 0.0, ts[-1], ts,
+                            options)
         a = jaxhump.seat_acceleration(res, problem.x_seat)
         wk = jaxhump.iso2631_weighting(a, dt, "Wk")
         # Crossing windows, split halfway between the rear wheel leaving one hump and the

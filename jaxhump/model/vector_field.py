@@ -29,20 +29,20 @@ from jaxtyping import Array, Float
 from ..core.trig import computed_once, sincos
 from ..core.validation import is_traced
 from ..road.abstract import AbstractRoad
+from .interface import AbstractVehicleModel
 from .suspension import damper_force, stop_force, tyre_contact_force
-from .vehicle import Vehicle
+from .vehicle import STATE_NAMES, Vehicle
 
 __all__ = ["ModelArgs", "Forces", "forces", "deformations", "element_forces", "accelerations",
-           "vector_field", "power_forms", "STATE_NAMES"]
-
-STATE_NAMES = ("x_b", "xdot_b", "theta", "thetadot", "x_f", "xdot_f", "x_r", "xdot_r")
+           "vector_field", "half_vehicle_field", "power_forms", "STATE_NAMES"]
 
 
 class ModelArgs(eqx.Module):
     """The `args` of the vector field: vehicle, road, speed and smoothing.
 
     Attributes:
-        vehicle: the half-vehicle.
+        vehicle: the vehicle model (`jaxhump.Vehicle`, `jaxhump.QuarterCar`, any
+            `jaxhump.AbstractVehicleModel`).
         road: the road (any `AbstractRoad`, e.g. the hump road).
         speed: forward speed, m/s (SI inside; the public API takes km/h).
         smoothing: smoothing width eps of the spring sign and damper switch (static);
@@ -51,7 +51,7 @@ class ModelArgs(eqx.Module):
             (`power_forms`, static); None (default): by each exponent's value in the program.
     """
 
-    vehicle: Vehicle
+    vehicle: AbstractVehicleModel
     road: AbstractRoad
     speed: Float[Array, ""]
     smoothing: float = eqx.field(default=0.0, static=True)
@@ -293,13 +293,30 @@ def forces(t, y: Float[Array, "8"], args: ModelArgs) -> Forces:
     return element_forces(args.vehicle, D, Ddot, args.smoothing, road, args.power_forms)
 
 
-def vector_field(t, y: Float[Array, "8"], args: ModelArgs) -> Float[Array, "8"]:
-    """Right-hand side of the state equations (seed eq. 10), diffrax signature.
+def vector_field(t, y: Float[Array, " n"], args: ModelArgs) -> Float[Array, " n"]:
+    """Right-hand side of the state equations of `args.vehicle`, diffrax signature.
+
+    The one vector field every integrator calls: it is the vehicle model's own
+    (`AbstractVehicleModel.vector_field`; the half-vehicle's is `half_vehicle_field`).
+
+    Args:
+        t: time, s.
+        y: state, shape (n_states,), order `args.vehicle.state_names`.
+        args: `ModelArgs`.
+
+    Returns:
+        dy/dt, shape (n_states,).
+    """
+    return args.vehicle.vector_field(t, y, args)
+
+
+def half_vehicle_field(t, y: Float[Array, "8"], args: ModelArgs) -> Float[Array, "8"]:
+    """Right-hand side of the half-vehicle's state equations (seed eq. 10).
 
     Args:
         t: time, s.
         y: state, shape (8,), order `STATE_NAMES`.
-        args: `ModelArgs`.
+        args: `ModelArgs` of a `Vehicle`.
 
     Returns:
         dy/dt, shape (8,).

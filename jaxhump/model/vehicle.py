@@ -15,9 +15,13 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..core.validation import check_real, to_real
+from .interface import AbstractVehicleModel
 from .suspension import as_flag, check_vehicle_options
 
-__all__ = ["Vehicle", "StaticDeflections"]
+__all__ = ["Vehicle", "StaticDeflections", "STATE_NAMES"]
+
+#: The half-vehicle's state, everywhere in jaxhump (m, m/s, rad, rad/s, m, m/s, m, m/s).
+STATE_NAMES = ("x_b", "xdot_b", "theta", "thetadot", "x_f", "xdot_f", "x_r", "xdot_r")
 
 # The one converter of every real field: a real scalar becomes a float64 array, anything
 # else is kept as given for `__check_init__` to refuse by name.
@@ -48,8 +52,11 @@ class StaticDeflections(eqx.Module):
     r2: Float[Array, "..."]
 
 
-class Vehicle(eqx.Module):
+class Vehicle(AbstractVehicleModel):
     """Parameters of the nonlinear half-vehicle (seed eqs. 6-13, Table 1).
+
+    A vehicle model (`jaxhump.AbstractVehicleModel`): body heave and pitch and the two
+    wheels' hop, state `STATE_NAMES`, equations `jaxhump.vector_field` (seed eq. 10).
 
     Every field is a differentiable float (a JAX array after construction), so a
     `Vehicle` can be vmapped or differentiated like any pytree. Change one field with
@@ -144,6 +151,43 @@ class Vehicle(eqx.Module):
     def wheelbase(self) -> Float[Array, "..."]:
         """Axle distance `l_f + l_r`, m."""
         return self.l_f + self.l_r
+
+    # -- the vehicle-model interface (jaxhump.AbstractVehicleModel) -------------------------
+
+    @property
+    def state_names(self) -> tuple[str, ...]:
+        """`STATE_NAMES`: `[x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`."""
+        return STATE_NAMES
+
+    @property
+    def has_pitch(self) -> bool:
+        """True: `theta` and `thetadot` are state entries 2 and 3."""
+        return True
+
+    def vector_field(self, t, y, args):
+        """Seed eq. 10 with the real-vehicle options (`jaxhump.model.vector_field`)."""
+        from .vector_field import half_vehicle_field
+
+        return half_vehicle_field(t, y, args)
+
+    def seat_range(self) -> tuple[float, float]:
+        """Any point along the rigid body: `(-inf, inf)` m ahead of the centre of mass (a
+        bus driver sits ahead of the front axle)."""
+        return (-float("inf"), float("inf"))
+
+    def power_forms(self, smoothing: float = 0.0):
+        """The springs' power forms (`jaxhump.power_forms`)."""
+        from .vector_field import power_forms
+
+        return power_forms(self, smoothing)
+
+    def switch_velocities(self, t, y, args):
+        """The suspension dampers' relative velocities `[Ddot_f2, Ddot_r2]`, m/s: where they
+        change sign, the dampers switch from `c_u` to `c_d`."""
+        from .vector_field import deformations
+
+        _, Ddot, _ = deformations(t, y, args)
+        return jnp.stack([Ddot["f2"], Ddot["r2"]])
 
     @property
     def partial_masses(self) -> tuple[Float[Array, "..."], Float[Array, "..."]]:

@@ -51,7 +51,7 @@ import numpy as np
 from jax.sharding import PartitionSpec as P
 
 from ..core.trig import computed_once
-from ..model.vector_field import ModelArgs, deformations, vector_field
+from ..model.vector_field import ModelArgs, vector_field
 from ..model.vehicle import Vehicle
 from ..road.abstract import AbstractRoad
 from .solve import SolverOptions, _Inputs, erk_coefficients, erk_step
@@ -201,10 +201,9 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         return lanes_field(t, y, speeds_ms, u)
 
     def switching(t, y, v, road_):  # one speed
-        # The suspension dampers' relative velocities, m/s: where they change sign, the
-        # dampers switch from c_u to c_d.
-        _, Ddot, _ = deformations(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v))
-        return jnp.stack([Ddot["f2"], Ddot["r2"]])
+        # The model's switching velocities, m/s (the half-vehicle's suspension dampers'
+        # relative velocities): where they change sign, a damper switches from c_u to c_d.
+        return vehicle.switch_velocities(t, y, ModelArgs(vehicle=vehicle, road=road_, speed=v))
 
     def switching_rate(t, y, dy, v, road_):  # one speed: the velocities' rates along dy
         return jax.jvp(lambda y_: switching(t, y_, v, road_), (y,), (dy,))[1]
@@ -259,13 +258,13 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         def split_all(carry):  # batch after batch until no lane is left
             return jax.lax.while_loop(lambda c: jnp.any(c[1]), split_some, carry)
 
-        # The state and velocities (8 + 2, speeds). One width of gathered lanes is traced,
-        # and the program holds one copy of the split: a `lax.switch` with a branch of its
-        # own for a single batch ran at the same speed, but its second copy made the
-        # program 1.6x as long to load from the cache and to compile (README).
+        # The state and switching velocities (n_states + k, speeds). One width of gathered
+        # lanes is traced, and the program holds one copy of the split: a branch of its own
+        # for a single batch would be a second copy, longer to load and to compile.
+        n_states = y_next.shape[0]
         y_g = jnp.concatenate([y_next, g1])
         y_g, _ = jax.lax.cond(jnp.any(lanes), split_all, lambda c: c, (y_g, lanes))
-        return y_g[:-2], y_g[-2:], lanes
+        return y_g[:n_states], y_g[n_states:], lanes
 
     inputs = jax.vmap(lambda t, v: road.wheel_inputs(t, v, wheelbase), in_axes=(2, 0),
                       out_axes=2)

@@ -11,7 +11,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..core.validation import KMH_TO_MS, check_real, is_traced
-from ..model.vehicle import Vehicle
+from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
 from .solve import (
     TRACED_MAX_HUMPS,
@@ -28,7 +28,7 @@ __all__ = ["simulate", "SimulationResult", "SolverError", "initial_state", "chec
            "default_max_steps"]
 
 
-def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
+def initial_state(vehicle: AbstractVehicleModel, x0) -> Float[Array, " n"]:
     """Resolve an initial condition: "equilibrium" (zero state), "seed" (eq. 14) or an array.
 
     Example:
@@ -36,25 +36,27 @@ def initial_state(vehicle: Vehicle, x0) -> Float[Array, "8"]:
         >>> jaxhump.initial_state(jaxhump.Vehicle(), "equilibrium").shape
         (8,)
     """
+    n = vehicle.n_states
     if isinstance(x0, str):
         if x0 == "equilibrium":
-            return jnp.zeros(8, dtype=float)
+            return vehicle.rest_state()
         if x0 == "seed":
             return vehicle.seed_initial_state()
         raise ValueError(
-            f"x0 = {x0!r} is not one of 'equilibrium', 'seed' or an array of shape (8,)"
+            f"x0 = {x0!r} is not one of 'equilibrium', 'seed' or an array of shape ({n},)"
         )
     arr = jnp.asarray(x0, dtype=float)
-    if arr.shape != (8,):
-        raise ValueError(f"x0 must have shape (8,), got shape {arr.shape}")
+    if arr.shape != (n,):
+        raise ValueError(f"x0 must have shape ({n},), got shape {arr.shape}")
     check_real("x0", arr)
     return arr
 
 
 def check_model(vehicle, road) -> None:
-    """Refuse a vehicle that is not a `jaxhump.Vehicle` or a road that is not a road."""
-    if not isinstance(vehicle, Vehicle):
-        raise TypeError(f"vehicle must be a jaxhump.Vehicle, got {type(vehicle).__name__}")
+    """Refuse a vehicle that is not a vehicle model or a road that is not a road."""
+    if not isinstance(vehicle, AbstractVehicleModel):
+        raise TypeError(f"vehicle must be a vehicle model (jaxhump.Vehicle, jaxhump.QuarterCar, "
+                        f"a jaxhump.AbstractVehicleModel), got {type(vehicle).__name__}")
     if not isinstance(road, AbstractRoad):
         raise TypeError(
             f"road must be a jaxhump.AbstractRoad (e.g. jaxhump.HumpRoad), got "
@@ -107,7 +109,7 @@ _simulate_core = eqx.filter_jit(solve)
 
 
 def simulate(
-    vehicle: Vehicle,
+    vehicle: AbstractVehicleModel,
     road: AbstractRoad,
     speed_kmh,
     t_end: float,

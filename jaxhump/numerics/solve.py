@@ -27,12 +27,12 @@ from jaxtyping import Array, Bool, Float, Int
 
 from ..core.trig import computed_once
 from ..core.validation import KMH_TO_MS, check_int, check_solver_options
+from ..model.interface import AbstractVehicleModel
 from ..model.vector_field import (
     ModelArgs,
     accelerations,
     deformations,
     element_forces,
-    power_forms,
     vector_field,
 )
 from ..model.vehicle import Vehicle
@@ -210,7 +210,7 @@ class SolverOptions(eqx.Module):
 
     def resolved(self, *, span: float, max_humps: int,
                  adjoint: diffrax.AbstractAdjoint | None = None,
-                 vehicle: Vehicle | None = None) -> SolverOptions:
+                 vehicle: AbstractVehicleModel | None = None) -> SolverOptions:
         """These options with every default made concrete for one solve.
 
         Args:
@@ -224,7 +224,7 @@ class SolverOptions(eqx.Module):
         """
         forms = self.power_forms
         if forms is None and vehicle is not None:
-            forms = power_forms(vehicle, self.smoothing)
+            forms = vehicle.power_forms(self.smoothing)
         return dataclasses.replace(
             self, power_forms=forms,
             solver=default_solver(self.dt) if self.solver is None else self.solver,
@@ -249,7 +249,7 @@ class SolverOptions(eqx.Module):
 TRACED_MAX_HUMPS = 512
 
 
-def humps_bound(road: AbstractRoad, vehicle: Vehicle, speed_ms, t0, t1,
+def humps_bound(road: AbstractRoad, vehicle: AbstractVehicleModel, speed_ms, t0, t1,
                 traced: int = TRACED_MAX_HUMPS) -> int:
     """The road's `humps_bound` over `[t0, t1]` (s), or `traced` where it depends on tracers."""
     try:
@@ -325,19 +325,19 @@ def _hump_period(road: AbstractRoad, speed_ms):
     return jnp.full(jnp.shape(speed_ms), jnp.nan)
 
 
-def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
+def solve(vehicle: AbstractVehicleModel, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
           options: SolverOptions) -> SimulationResult:
-    """Integrate the half-vehicle from `(t0, y0)` to `t1`: the package's one `diffeqsolve`.
+    """Integrate a vehicle model from `(t0, y0)` to `t1`: the package's one `diffeqsolve`.
 
     No checks (traceable, vmappable); `options` must be `resolved` (concrete solver, step
     limit, humps bound, adjoint). The body accelerations are the vector field's at the
     saved states. A failure is never raised here: it is reported by `result` and `ok`.
 
     Args:
-        vehicle: the half-vehicle.
+        vehicle: the vehicle model (`jaxhump.Vehicle`, any `jaxhump.AbstractVehicleModel`).
         road: any `jaxhump.AbstractRoad`.
         speed_ms: forward speed, m/s.
-        y0: initial state, shape (8,).
+        y0: initial state, shape (n_states,).
         t0, t1: start and end times, s.
         ts: save times, s, shape (n,), in `[t0, t1]`; None saves every solver step
             (`max_steps` entries, the unused ones `inf`).
@@ -377,14 +377,15 @@ def solve(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
         dys = jnp.where(filled[:, None], dys, 0.0)
     else:
         dys = jax.vmap(vector_field, in_axes=(0, 0, None))(ts_out, ys, args)
-    return _result(road, speed_ms, ts_out, ys, dys, sol.result,
+    return _result(vehicle, road, speed_ms, ts_out, ys, dys, sol.result,
                    sol.stats["num_accepted_steps"], sol.result == diffrax.RESULTS.successful)
 
 
-def _result(road, speed_ms, ts, ys, dys, result, num_steps, solved) -> SimulationResult:
+def _result(vehicle, road, speed_ms, ts, ys, dys, result, num_steps,
+            solved) -> SimulationResult:
     """The `SimulationResult` of a solve: `dys` the vector field at the saved states, `ok`
     where `solved` and every state and acceleration is finite."""
-    body_acc, pitch_acc = dys[:, 1], dys[:, 3]
+    body_acc, pitch_acc = vehicle.body_accelerations(dys)
     ok = (
         solved
         & jnp.all(jnp.isfinite(ys))
@@ -553,17 +554,17 @@ class _ScanSteps:
         pad = self.max_steps - x.shape[0]
         return jnp.concatenate([x, jnp.full((pad,) + x.shape[1:], fill, dtype=x.dtype)])
 
-    def simulation_result(self, road, speed_ms, ys, dys) -> SimulationResult:
+    def simulation_result(self, vehicle, road, speed_ms, ys, dys) -> SimulationResult:
         """The `SimulationResult` of states `ys` and vector field `dys` after every step,
         (n, 8) each, padded to `max_steps`."""
         result = (diffrax.RESULTS.successful if self.complete
                   else diffrax.RESULTS.max_steps_reached)
-        return _result(road, speed_ms, self.padded(jnp.asarray(self.t_end), jnp.inf),
+        return _result(vehicle, road, speed_ms, self.padded(jnp.asarray(self.t_end), jnp.inf),
                        self.padded(ys), self.padded(dys), result,
                        jnp.asarray(self.t_end.size), self.complete)
 
 
-def _field_of(vehicle: Vehicle, speed_ms, options: SolverOptions):
+def _field_of(vehicle: AbstractVehicleModel, speed_ms, options: SolverOptions):
     """The vector field `field(t, y, u)` with one stage's evaluated road input `u`."""
     def field(t, y, u):
         return vector_field(t, y, ModelArgs(vehicle=vehicle, road=u, speed=speed_ms,
@@ -573,7 +574,7 @@ def _field_of(vehicle: Vehicle, speed_ms, options: SolverOptions):
     return field
 
 
-def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
+def _solve_scan(vehicle: AbstractVehicleModel, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
                 options: SolverOptions) -> SimulationResult:
     """`solve` with fixed steps of an explicit Runge-Kutta tableau in one `lax.scan`.
 
@@ -591,7 +592,7 @@ def _solve_scan(vehicle: Vehicle, road: AbstractRoad, speed_ms, y0, t0, t1, ts,
     field = jax.jit(_field_of(vehicle, speed_ms, options))
     ys = steps.march(field, jnp.asarray(y0, dtype=float), stage_inputs)
     dys = jax.vmap(field)(jnp.asarray(steps.t_end), ys, saved_inputs)
-    return steps.simulation_result(road, speed_ms, ys, dys)
+    return steps.simulation_result(vehicle, road, speed_ms, ys, dys)
 
 
 class RoadTangents(eqx.Module):
@@ -599,12 +600,12 @@ class RoadTangents(eqx.Module):
     parameters, from `solve_with_tangents`: `d/dp` of each output times a direction.
 
     Attributes:
-        ys: states, shape (k, n, 8), zero past the last step.
+        ys: states, shape (k, n, n_states), zero past the last step.
         body_acc: body vertical acceleration, m/s^2 per unit of the direction, (k, n).
         pitch_acc: body pitch acceleration, (k, n).
     """
 
-    ys: Float[Array, "k n 8"]
+    ys: Float[Array, "k n n_states"]
     body_acc: Float[Array, "k n"]
     pitch_acc: Float[Array, "k n"]
 
@@ -623,8 +624,10 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     the deformations and the accelerations, both linear but for the pitch's sine and
     cosine. Only the road depends on `p`; the vehicle, speed and initial state are fixed.
 
+    Any other vehicle model than the half-vehicle gets `jax.jvp` through the same loop.
+
     Args:
-        vehicle: the half-vehicle.
+        vehicle: the vehicle model.
         road_of: `road_of(p) -> AbstractRoad`, traceable.
         p: the road's parameters (an array).
         directions: `k` directions of `p`, shape `(k, *p.shape)`.
@@ -641,6 +644,12 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
         accepted = "(k" + "".join(f", {n}" for n in p_shape) + ("," if not p_shape else "") + ")"
         raise ValueError(f"directions has shape {tuple(d_shape)}; the accepted shape is "
                          f"{accepted}: k directions of p, whose shape is {tuple(p_shape)}")
+    if not isinstance(vehicle, Vehicle):
+        # The structured derivative below is written for the half-vehicle's elements; any
+        # other model gets JAX's forward mode through the same loop (the same derivative of
+        # the discrete solution, to rounding).
+        return _tangents_by_jvp(vehicle, road_of, p, directions, speed_ms, y0, t0, t1,
+                                options)
     steps = _ScanSteps.of(t0, t1, options)
     road = road_of(p)
 
@@ -710,11 +719,24 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
     z0 = (jnp.asarray(y0, dtype=float), jnp.zeros((directions.shape[0], 8)))
     ys, dzs = jax.lax.scan(step, z0, (t_start, h, stage_inputs, stage_dot))[1]
     dys, saved_forces = jax.vmap(value)(t_end, ys, saved_inputs)
-    result = steps.simulation_result(road, speed_ms, ys, dys)
+    result = steps.simulation_result(vehicle, road, speed_ms, ys, dys)
     ddys = jax.vmap(tangent)(t_end, dzs, (ys, saved_inputs, saved_forces, saved_dot))
     tangent_ys = jnp.moveaxis(steps.padded(dzs), 1, 0)  # (k, max_steps, 8)
     tangent_dys = jnp.moveaxis(steps.padded(ddys), 1, 0)
     return result, RoadTangents(tangent_ys, tangent_dys[..., 1], tangent_dys[..., 3])
+
+
+def _tangents_by_jvp(vehicle, road_of, p, directions, speed_ms, y0, t0, t1, options):
+    """`solve_with_tangents` of any vehicle model: `jax.jvp` of the scan loop along each
+    direction."""
+    def run(q):
+        res = _solve_scan(vehicle, road_of(q), speed_ms, y0, t0, t1, None, options)
+        return res, (res.ys, res.body_acc, res.pitch_acc)
+
+    result, _ = run(p)
+    ys, body_acc, pitch_acc = jax.vmap(
+        lambda e: jax.jvp(lambda q: run(q)[1], (p,), (e,))[1])(directions)
+    return result, RoadTangents(ys, body_acc, pitch_acc)
 
 
 def describe_failure(result, speed_kmh: float, max_steps: int) -> str:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import importlib
 import itertools
 import json
 import math
@@ -46,6 +47,7 @@ from .. import __version__
 from ..comfort.comfort import record_times, window_mask
 from ..comfort.metrics import METRICS, Record, settings_attrs
 from ..core.validation import KMH_TO_MS, check_int
+from ..model.interface import AbstractVehicleModel
 from ..model.vehicle import Vehicle
 from ..numerics.batch import map_chunked
 from ..numerics.simulate import initial_state
@@ -118,8 +120,24 @@ class SweepEngineError(RuntimeError):
 # --------------------------------------------------------------------------- hashing
 
 
-def _vehicle_dict(vehicle: Vehicle) -> dict:
-    return {f.name: float(getattr(vehicle, f.name)) for f in dataclasses.fields(vehicle)}
+def _vehicle_dict(vehicle: AbstractVehicleModel) -> dict:
+    """The vehicle of a job: its fields, and for another model than the half-vehicle the
+    class that rebuilds it (`module:name`); the half-vehicle's jobs keep the form, and so
+    the hashes, of the stores made before there were other models."""
+    fields = {f.name: float(getattr(vehicle, f.name)) for f in dataclasses.fields(vehicle)}
+    if type(vehicle) is Vehicle:
+        return fields
+    return {"model": f"{type(vehicle).__module__}:{type(vehicle).__qualname__}", **fields}
+
+
+def _vehicle_of(fields: dict) -> AbstractVehicleModel:
+    """The vehicle a job's `_vehicle_dict` describes."""
+    fields = dict(fields)
+    path = fields.pop("model", None)
+    if path is None:
+        return Vehicle(**fields)
+    module, name = path.split(":")
+    return getattr(importlib.import_module(module), name)(**fields)
 
 
 def _plain(value):
@@ -302,7 +320,7 @@ def _prepare(job: dict, n_lanes: int, shard: bool):
     if not jax.config.jax_enable_x64:
         raise RuntimeError("jaxhump sweeps need float64: the worker runs with jax_enable_x64 off")
     st = job["settings"]
-    vehicle = Vehicle(**job["vehicle"])
+    vehicle = _vehicle_of(job["vehicle"])
     settings = SweepSettings(**(st | {"metrics": tuple(st["metrics"])}))
     if job["road"].get("kind") == "street":
         road = _street_from_job(job)
@@ -484,8 +502,9 @@ def _check_arguments(grid, vehicle, road, settings, chunk_size, workers, retries
                      scheduler):
     if not isinstance(grid, SweepGrid):
         raise TypeError(f"grid must be a jaxhump.SweepGrid, got {type(grid).__name__}")
-    if not isinstance(vehicle, Vehicle):
-        raise TypeError(f"vehicle must be a jaxhump.Vehicle, got {type(vehicle).__name__}")
+    if not isinstance(vehicle, AbstractVehicleModel):
+        raise TypeError(f"vehicle must be a vehicle model (jaxhump.Vehicle, jaxhump.QuarterCar, "
+                        f"...), got {type(vehicle).__name__}")
     if grid.layout is None and not isinstance(road, HumpRoad):
         raise TypeError(f"road must be a jaxhump.HumpRoad for a grid over the hump road, got "
                         f"{type(road).__name__} (a street is swept by a grid made with "
@@ -518,7 +537,7 @@ def run_sweep(
     grid: SweepGrid,
     store,
     *,
-    vehicle: Vehicle | None = None,
+    vehicle: AbstractVehicleModel | None = None,
     road: HumpRoad | None = None,
     settings: SweepSettings | None = None,
     chunk_size: int = 64,
@@ -538,7 +557,8 @@ def run_sweep(
         grid: the swept parameters.
         store: folder of the zarr store; created if absent (or an empty folder), resumed if
             it holds this sweep.
-        vehicle: the half-vehicle (default `Vehicle()`).
+        vehicle: the vehicle model (default the half-vehicle `Vehicle()`; any
+            `jaxhump.AbstractVehicleModel` whose class can be imported by its module).
         road: over the hump road, its fixed fields (default `HumpRoad()`); the grid
             overrides s1, s2, h (and A, sigma when swept). Over a street, leave it out: the
             grid holds the street (`SweepGrid(..., road=street)`).

@@ -1,0 +1,94 @@
+"""What simulate, scans, comfort, sweeps and design ask of a vehicle model.
+
+A vehicle model is an equinox module of its parameters (differentiable array fields,
+static options) that says how its state moves over a road. The integrators, scans and
+comfort metrics see nothing else of it: a new model is one new module (a subclass of
+`AbstractVehicleModel`) and its presets. The seed's half-vehicle (`jaxhump.Vehicle`) and a
+quarter car (`jaxhump.QuarterCar`) are the models today.
+
+The conventions every model keeps, so that the metrics read any model's results alike:
+
+- the state is measured from the static equilibrium on a flat road (`y = 0` is at rest);
+- its first two entries are the body's heave (m, positive up) and its rate (m/s), so a
+  result's body acceleration is `dy[1]`;
+- the road enters through `args.road.wheel_inputs(t, args.speed, self.wheelbase)`: the
+  heights under the front wheel and under the wheel `wheelbase` metres behind it, with
+  their rates (a single-axle model has `wheelbase = 0` and reads the first pair).
+"""
+
+from __future__ import annotations
+
+import abc
+
+import equinox as eqx
+import jax.numpy as jnp
+
+__all__ = ["AbstractVehicleModel"]
+
+
+class AbstractVehicleModel(eqx.Module):
+    """A vehicle model: its parameters and the equations of its motion over a road.
+
+    Subclasses define the abstract members; the others have defaults that fit a model of
+    that shape.
+    """
+
+    @property
+    @abc.abstractmethod
+    def state_names(self) -> tuple[str, ...]:
+        """The state's entries, in order (the first two: body heave and its rate)."""
+
+    @property
+    @abc.abstractmethod
+    def wheelbase(self):
+        """Distance from the front wheel to the last one along the road, m (0 for one
+        axle): what the road needs to place the wheels and bound their inputs."""
+
+    @abc.abstractmethod
+    def vector_field(self, t, y, args):
+        """`dy/dt` at time `t` (s) and state `y` (n_states,), for `args` a
+        `jaxhump.ModelArgs` (this model, the road, the speed in m/s, the smoothing and the
+        springs' power forms). The diffrax signature, through `jaxhump.vector_field`."""
+
+    @property
+    def n_states(self) -> int:
+        """Length of the state."""
+        return len(self.state_names)
+
+    @property
+    def has_pitch(self) -> bool:
+        """Whether the body pitches (state entries 2 and 3 are its angle and rate)."""
+        return False
+
+    def rest_state(self):
+        """The static equilibrium, the zero state, shape (n_states,)."""
+        return jnp.zeros(self.n_states, dtype=float)
+
+    def seed_initial_state(self):
+        """The seed paper's initial condition, for a model that has one."""
+        raise TypeError(f"{type(self).__name__} has no seed initial state: start it from "
+                        f"'equilibrium' or a state of shape ({self.n_states},)")
+
+    def body_accelerations(self, dys):
+        """Body heave (m/s^2) and pitch (rad/s^2) accelerations from `dy/dt` (..., n_states);
+        a model without pitch gives zeros for it."""
+        heave = dys[..., 1]
+        pitch = dys[..., 3] if self.has_pitch else jnp.zeros_like(heave)
+        return heave, pitch
+
+    def seat_range(self) -> tuple[float, float]:
+        """Seat positions along the body, m ahead of its centre of mass, that the model can
+        report (a model without pitch: only its centre, 0)."""
+        return (0.0, 0.0)
+
+    def power_forms(self, smoothing: float = 0.0):
+        """How the springs' powers are taken, decided before tracing (see
+        `jaxhump.power_forms`); None where the model has no such choice."""
+        del smoothing
+        return None
+
+    def switch_velocities(self, t, y, args):
+        """The relative velocities (m/s) whose change of sign switches a damper, a kink of
+        the vector field that a fixed-step scan can locate; shape (k,), k >= 0."""
+        del t, y, args
+        return jnp.zeros((0,))
