@@ -15,8 +15,8 @@ import dataclasses
 import math
 
 import hypothesis.strategies as st
-import jax
 import pytest
+from _compiles import no_compilation
 from hypothesis import HealthCheck, given, settings
 
 import jaxhump
@@ -37,25 +37,6 @@ from jaxhump.core.schema import (
 )
 from jaxhump.design import schema as design_schema
 from jaxhump.sweep.grid import PROFILES, SETTINGS_TABLE, SweepGrid, SweepSettings, sweep_schema
-
-# ---------------------------------------------------------------- compilation counter
-
-_COMPILES = [0]
-
-
-def _count(event: str, duration: float, **kwargs) -> None:
-    if event.endswith("backend_compile_duration"):
-        _COMPILES[0] += 1
-
-
-jax.monitoring.register_event_duration_secs_listener(_count)
-
-
-@contextlib.contextmanager
-def no_compilation():
-    before = _COMPILES[0]
-    yield
-    assert _COMPILES[0] == before, "an XLA computation was compiled before the value was refused"
 
 
 def _refusal(schema, data, where="spec 's.toml'") -> str:

@@ -12,7 +12,6 @@ empty comfort windows, batches of vehicles, and the command line's `KEY=VALUE` p
 from __future__ import annotations
 
 import argparse
-import contextlib
 import dataclasses
 import math
 import re
@@ -27,6 +26,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _compiles import no_compilation
 from hypothesis import HealthCheck, given, settings
 
 import jaxhump
@@ -35,27 +35,6 @@ from jaxhump import design as optimize
 from jaxhump.cli import main as cli_main
 from jaxhump.cli.params import params_from_args
 from jaxhump.core.validation import check_int, check_real, check_speeds, to_real
-
-# ---------------------------------------------------------------- compilation counter
-# XLA compilations in this process, counted from JAX's monitoring events. A check that
-# refuses a value must do so before any computation is traced and compiled.
-_COMPILES = [0]
-
-
-def _count(event: str, duration: float, **kwargs) -> None:
-    if event.endswith("backend_compile_duration"):
-        _COMPILES[0] += 1
-
-
-jax.monitoring.register_event_duration_secs_listener(_count)
-
-
-@contextlib.contextmanager
-def no_compilation():
-    before = _COMPILES[0]
-    yield
-    assert _COMPILES[0] == before, "an XLA computation was compiled before the value was refused"
-
 
 VEH = jaxhump.Vehicle()
 ROAD = jaxhump.HumpRoad(n_humps=3)
