@@ -71,9 +71,9 @@ def test_passage_windows_and_rest_before_the_zone(passage40):
 
 def test_zone_length_rounds_up_to_whole_periods():
     road = jaxhump.HumpRoad(s1=0.4, s2=0.6)
-    assert jaxhump.comfort.comfort._zone_humps(road, None, 2.5) == 3.0
-    assert jaxhump.comfort.comfort._zone_humps(road, None, 3.0) == 3.0
-    assert jaxhump.comfort.comfort._zone_humps(road, 4, None) == 4.0
+    assert road.zone_humps(None, 2.5) == 3.0
+    assert road.zone_humps(None, 3.0) == 3.0
+    assert road.zone_humps(4, None) == 4.0
 
 
 @pytest.fixture(scope="module")

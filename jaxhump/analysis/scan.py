@@ -262,8 +262,8 @@ def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
         check_int("n_points", n_points, 2)
     if on_failure not in ("raise", "nan"):
         raise ValueError(f"on_failure = {on_failure!r} is not one of 'raise', 'nan'")
-    # A street's layout arrays have dimensions; one road is one hump period and origin.
-    road_leaves = jax.tree.leaves(road) if isinstance(road, HumpRoad) else []
+    # One road is one hump period and origin (a street's layout arrays have dimensions).
+    road_leaves = road.scalar_leaves()
     host_road = on_host(road)
     if any(np.ndim(leaf) for leaf in jax.tree.leaves(vehicle) + road_leaves) \
             or np.ndim(host_road.hump_period(1.0)) or np.ndim(host_road.phase_origin):

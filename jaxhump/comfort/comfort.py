@@ -16,7 +16,6 @@ measures of the body's heave displacement and acceleration.
 
 from __future__ import annotations
 
-import dataclasses
 import functools
 import math
 from typing import Literal
@@ -33,7 +32,6 @@ from ..numerics.batch import map_chunked, report_failures
 from ..numerics.simulate import SimulationResult, check_model, simulate, solver_options
 from ..numerics.solve import SolverOptions, solve
 from ..road.abstract import AbstractRoad
-from ..road.seed import HumpRoad
 from .metrics import METRICS as _ALL_METRICS
 from .metrics import (
     SPEED_ATTRS,
@@ -104,52 +102,11 @@ def check_seat(vehicle, seat) -> None:
                          f"{hi:g}] m of a {type(vehicle).__name__} (its seat_range)")
 
 
-def _zone_humps(road: HumpRoad, n_humps, zone_length) -> float:
-    if n_humps is not None and zone_length is not None:
-        raise ValueError("give n_humps or zone_length, not both")
-    if n_humps is not None:
-        check_int("n_humps", n_humps, 1)
-        return float(n_humps)
-    if zone_length is not None:
-        check_real("zone_length", zone_length, lo=0.0, lo_open=True, unit="m")
-        s = float(np.max(np.asarray(road.width)))
-        # A zone holds whole periods (hump plus gap): round up, at least one hump.
-        return float(max(1, math.ceil(float(zone_length) / s - 1e-9)))
-    if road.n_humps is None:
-        raise ValueError(
-            "the road's zone is endless (n_humps = None): give n_humps or zone_length "
-            "for a passage"
-        )
-    return float(road.n_humps)
-
-
-#: Zone entry time of a hump road's passage when none is given, s (the seed's 2 s).
-T_ON_DEFAULT = 2.0
-
-
 def _placed_road(road: AbstractRoad, t_on, n_humps, zone_length):
-    """The road of a passage: a hump zone made finite and entered at `t_on`.
-
-    A `HumpRoad` gets `t_on` (default 2 s) and `n_humps` (from `n_humps`, `zone_length` or
-    its own). Another road is used as it is, with `t_on` replacing its `t_on` field where
-    it has one; it must end (finite `crossing_times`).
-    """
+    """The road of a passage (`AbstractRoad.for_passage`), `t_on` checked first."""
     if t_on is not None:
         check_real("t_on", t_on, lo=0.0, unit="s")
-    if isinstance(road, HumpRoad):
-        n = _zone_humps(road, n_humps, zone_length)
-        t_on = T_ON_DEFAULT if t_on is None else t_on
-        return dataclasses.replace(road, t_on=t_on, n_humps=n)
-    if n_humps is not None or zone_length is not None:
-        raise ValueError(
-            f"n_humps and zone_length shape a HumpRoad's zone; a {type(road).__name__} "
-            f"is driven as it is"
-        )
-    if t_on is not None:
-        if "t_on" not in {f.name for f in dataclasses.fields(road)}:
-            raise ValueError(f"t_on = {t_on!r} s: a {type(road).__name__} has no t_on to set")
-        road = dataclasses.replace(road, t_on=t_on)
-    return road
+    return road.for_passage(t_on, n_humps, zone_length)
 
 
 def record_times(road, vehicle, speed_ms, t_settle, dt_save, what):
@@ -328,13 +285,6 @@ def _comfort_chunk(vehicle, road, speeds_ms, ts, options, window, x_seat, dt, na
     return jax.vmap(one)(speeds_ms)
 
 
-def _road_attrs(road: AbstractRoad) -> dict:
-    if isinstance(road, HumpRoad):
-        return {"s1_m": float(road.s1), "s2_m": float(road.s2), "h_m": float(road.h),
-                "A_m": float(road.A), "sigma": float(road.sigma)}
-    return {"road_type": type(road).__name__}
-
-
 def comfort_vs_speed(
     vehicle: Vehicle,
     road: AbstractRoad,
@@ -472,8 +422,7 @@ def comfort_vs_speed(
         coords={"speed": ("speed", speeds[:done], SPEED_ATTRS)},
         attrs={
             "metric": metric, "window": window, "seat_m": float(seat),
-            "n_humps": int(road.n_humps) if isinstance(road, HumpRoad) else -1,
-            **_road_attrs(road), **settings_attrs(vehicle, road), **options.attrs(),
+            **road.passage_attrs(), **settings_attrs(vehicle, road), **options.attrs(),
             "t_on_s": float(getattr(road, "t_on", np.nan)),
             "t_end_s": t_end, "dt_save_s": float(dt_save), "complete": int(out.complete),
             "record": "own passage" if own else "shared from t = 0",

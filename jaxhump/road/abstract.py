@@ -8,6 +8,7 @@ input's slope jumps.
 from __future__ import annotations
 
 import abc
+import dataclasses
 import math
 
 import equinox as eqx
@@ -110,6 +111,38 @@ class AbstractRoad(eqx.Module):
         """Time at which the periodic input's phase is zero, s (the Poincare times are
         `phase_origin + k hump_period`); periodic roads only."""
         raise TypeError(f"{type(self).__name__} does not repeat: it has no phase origin")
+
+    def for_passage(self, t_on=None, n_humps=None, zone_length=None) -> AbstractRoad:
+        """The road of one passage (`jaxhump.passage`, `comfort_vs_speed`): entered at
+        `t_on` (s) and of finite extent.
+
+        The default drives the road as it is, with `t_on` replacing its field of that name
+        where given; a road whose zone can be shaped (the seed's) overrides this.
+
+        Raises:
+            ValueError: `n_humps` or `zone_length` given for a road without a zone to
+                shape, or `t_on` for a road without that field.
+        """
+        if n_humps is not None or zone_length is not None:
+            raise ValueError(
+                f"n_humps and zone_length shape a HumpRoad's zone; a {type(self).__name__} "
+                f"is driven as it is"
+            )
+        if t_on is None:
+            return self
+        if "t_on" not in {f.name for f in dataclasses.fields(self)}:
+            raise ValueError(f"t_on = {t_on!r} s: a {type(self).__name__} has no t_on to set")
+        return dataclasses.replace(self, t_on=t_on)
+
+    def scalar_leaves(self) -> list:
+        """The leaves that are scalars in one road (more dimensions: a batch of roads);
+        none by default, where layout arrays have dimensions of their own."""
+        return []
+
+    def passage_attrs(self) -> dict:
+        """Dataset attributes that name the layout of a passage's road (`n_humps` -1 where
+        the road has no zone of humps to count)."""
+        return {"n_humps": -1, "road_type": type(self).__name__}
 
     def crossing_times(self, speed, wheelbase):
         """When the first wheel reaches the road's excitation and the last wheel leaves it, s.

@@ -12,16 +12,18 @@ The zone is `n_humps` periods long (each period a hump and its gap), or endless.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from typing import Literal
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
 from ..core.trig import computed_once, sincos
-from ..core.validation import check_real, is_traced, to_real, to_static_real
+from ..core.validation import check_int, check_real, is_traced, to_real, to_static_real
 from .abstract import AbstractRoad, hump_count_bound
 
 __all__ = ["HumpRoad"]
@@ -43,6 +45,9 @@ _ROAD_RANGES = {
     "sigma": (0.0, True, ""),
     "t_on": (None, False, "s"),
 }
+
+#: Zone entry time of a hump road's passage when none is given, s (the seed's 2 s).
+T_ON_DEFAULT = 2.0
 
 # Said when a field is an array: one constructor call is one road.
 _BATCH_HINT = "; a batch of roads is stacked from single ones, see help(jaxhump.HumpRoad)"
@@ -280,6 +285,46 @@ class HumpRoad(AbstractRoad):
     def phase_origin(self):
         """`t_on`, s: the front wheel meets the start of the first hump."""
         return self.t_on
+
+    def zone_humps(self, n_humps=None, zone_length=None) -> float:
+        """The humps of a passage's zone: `n_humps`, or enough whole periods (hump plus gap)
+        to cover `zone_length` (m), or the road's own `n_humps`.
+
+        Raises:
+            ValueError: both given, or neither for an endless road.
+        """
+        if n_humps is not None and zone_length is not None:
+            raise ValueError("give n_humps or zone_length, not both")
+        if n_humps is not None:
+            check_int("n_humps", n_humps, 1)
+            return float(n_humps)
+        if zone_length is not None:
+            check_real("zone_length", zone_length, lo=0.0, lo_open=True, unit="m")
+            s = float(np.max(np.asarray(self.width)))
+            # A zone holds whole periods (hump plus gap): round up, at least one hump.
+            return float(max(1, math.ceil(float(zone_length) / s - 1e-9)))
+        if self.n_humps is None:
+            raise ValueError(
+                "the road's zone is endless (n_humps = None): give n_humps or zone_length "
+                "for a passage"
+            )
+        return float(self.n_humps)
+
+    def for_passage(self, t_on=None, n_humps=None, zone_length=None) -> HumpRoad:
+        """The zone made finite (`zone_humps`) and entered at `t_on` (default
+        `T_ON_DEFAULT`, the seed's 2 s)."""
+        n = self.zone_humps(n_humps, zone_length)
+        t_on = T_ON_DEFAULT if t_on is None else t_on
+        return dataclasses.replace(self, t_on=t_on, n_humps=n)
+
+    def scalar_leaves(self) -> list:
+        """Every leaf: each field of one seed road is one number."""
+        return jax.tree.leaves(self)
+
+    def passage_attrs(self) -> dict:
+        """`n_humps` and the layout: `s1_m`, `s2_m`, `h_m`, `A_m`, `sigma`."""
+        return {"n_humps": int(self.n_humps), "s1_m": float(self.s1), "s2_m": float(self.s2),
+                "h_m": float(self.h), "A_m": float(self.A), "sigma": float(self.sigma)}
 
     def crossing_times(self, speed, wheelbase):
         """First wheel into the zone and last wheel out of it, s (`t_exit` inf if endless)."""
