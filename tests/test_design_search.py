@@ -202,3 +202,8 @@ def test_the_seed_layout_gets_the_same_global_search():
     # The second start is the best screened design (no constraints: least objective).
     best = int(np.argmin(res.screen["objective"]))
     np.testing.assert_allclose(res.history["x"][0, 1], res.screen["x"][best], rtol=1e-9)
+
+
+def test_a_screen_needs_a_start_beside_the_initial_design():
+    with pytest.raises(ValueError, match=r"screen = 8 needs starts >= 2 .* got starts = 1"):
+        design.search(_Problem(), objective=_Bump(), starts=1, screen=8, progress=False)

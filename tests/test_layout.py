@@ -97,3 +97,21 @@ def test_no_module_shadows_a_public_name_of_its_package():
                                                           if (p / "__init__.py").is_file()}
         public = set(module.__all__) - {"vehicles", "presets"}  # namespaces by design
         assert not modules & public, f"{package}: modules {sorted(modules & public)}"
+
+
+def test_the_former_package_name_names_each_modules_new_place():
+    import importlib
+
+    import pytest
+
+    import optimize
+    from jaxhump import design
+
+    assert optimize is design
+    for old, new in (("_street", "street"), ("_search", "multistart"),
+                     ("_street_search", "multistart"), ("_problem", "seed_problem"),
+                     ("_street_verify", "street_verify")):
+        with pytest.raises(ModuleNotFoundError, match=rf"optimize\.{old} is now "
+                                                      rf"jaxhump\.design\.{new}:"):
+            importlib.import_module(f"optimize.{old}")
+        importlib.import_module(f"jaxhump.design.{new}")  # which exists

@@ -453,7 +453,7 @@ def test_the_design_readers_refuse_by_the_schema(tmp_path):
     spec = tmp_path / "street.toml"
     where = f"street spec {str(spec)!r}"
     fleet = '[[fleet]]\nvehicle = "van"\nrole = "pass"\n'
-    # The user probe's four: each read as something else before.
+    # Four values the hand-written readers once read as something else.
     cases = [
         (fleet + 'maximise = "false"\n',
          "[fleet[0]] maximise = 'false' is a string (accepted: true or false)"),

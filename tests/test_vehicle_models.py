@@ -142,3 +142,26 @@ def test_a_model_must_give_its_vector_field_and_a_non_model_is_refused():
         _NoField()
     with pytest.raises(TypeError, match="vehicle must be a vehicle model"):
         jaxhump.simulate(object(), STREET, 20.0, 0.1)
+
+
+def test_a_seat_off_the_centre_of_a_body_that_does_not_pitch_is_refused_everywhere():
+    res = jaxhump.simulate(CAR, STREET, 20.0, 0.2)
+    np.testing.assert_array_equal(np.asarray(jaxhump.seat_acceleration(res, 0.0)),
+                                  np.asarray(res.body_acc))
+    with pytest.raises(ValueError, match=r"x_seat = 1 m is outside the accepted range \[0, 0\]"):
+        jaxhump.seat_acceleration(res, 1.0)
+    fleet = (design.Requirement("q", "comfort", "peak_g", 0.5, (20.0, 20.0), n_speeds=1),)
+    with pytest.raises(ValueError, match=r"x_seat = 1 m is outside the accepted range \[0, 0\] "
+                                         r"m of fleet vehicle 'q'"):
+        design.StreetProblem("round-top", 30.0, fleet=fleet, vehicles={"q": CAR}, x_seat=1.0)
+    grid = jaxhump.SweepGrid(speed=[30.0], width=[1.0], duty=0.5, height=0.02)
+    with pytest.raises(ValueError, match=r"seat = 1 m is outside the accepted range \[0, 0\]"):
+        jaxhump.run_sweep(grid, "never-written.zarr", settings=jaxhump.SweepSettings(seat=1.0),
+                          vehicle=CAR, workers=0, progress=False)
+
+
+def test_scan_params_names_a_model_it_cannot_rebuild():
+    import xarray as xr
+
+    with pytest.raises(ValueError, match="this scan was of a QuarterCar"):
+        jaxhump.scan_params(xr.Dataset(attrs={"vehicle_model": "QuarterCar"}))

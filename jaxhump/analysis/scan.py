@@ -208,6 +208,10 @@ def scan_params(ds) -> tuple[Vehicle, HumpRoad]:
     Example:
         >>> vehicle, road = jaxhump.scan_params(ds)  # doctest: +SKIP
     """
+    model = ds.attrs.get("vehicle_model", "Vehicle")
+    if model != "Vehicle":
+        raise ValueError(f"scan_params rebuilds a half-vehicle (jaxhump.Vehicle); this scan was "
+                         f"of a {model}")
     road_type = ds.attrs.get("road_type", "HumpRoad")
     if road_type != "HumpRoad":
         raise ValueError(f"scan_params rebuilds a HumpRoad; this scan was of a {road_type}")

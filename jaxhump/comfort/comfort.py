@@ -91,6 +91,9 @@ def seat_acceleration(result: SimulationResult, x_seat=0.0) -> Float[Array, " n"
         (1001,)
     """
     check_real("x_seat", x_seat, unit="m")
+    if not result.has_pitch and float(x_seat) != 0.0:
+        raise ValueError(f"x_seat = {float(x_seat):g} m is outside the accepted range [0, 0] m: "
+                         f"the result's vehicle model has no pitch (its seat_range)")
     return seat_acc(result.body_acc, result.pitch_acc, result.ys, x_seat)
 
 

@@ -40,7 +40,8 @@ def register(sub) -> None:
                    help="street design: Adam steps per multiplier update (default 8)")
     p.add_argument("--config", metavar="FILE",
                    help="TOML file with a [design] table (DesignProblem fields and starts, "
-                   "steps, learning_rate, seed, step_kmh, lyapunov); command-line options win")
+                   "screen, steps, learning_rate, seed, step_kmh, lyapunov); command-line "
+                   "options win")
     p.add_argument("--v-min", type=float, help="lowest legal speed, km/h (default 30)")
     p.add_argument("--v-limit", type=float, help="speed limit, km/h (default 50)")
     p.add_argument("--width-bounds", type=float, nargs=2, metavar=("LO", "HI"),
@@ -68,13 +69,14 @@ def register(sub) -> None:
                    "them (default 48 for a street, 0 for the seed layout)")
     p.add_argument("--steps", type=int, help="Adam steps per start (default 60; 40 for a street "
                    "design)")
-    p.add_argument("--learning-rate", type=float, help="Adam step size (default 0.15)")
+    p.add_argument("--learning-rate", type=float, help="Adam step size (default 0.1 for a "
+                   "street, 0.15 for the seed layout)")
     p.add_argument("--seed", type=int, help="seed of the screen and the extra start points "
                    "(default 0)")
     p.add_argument("--dt", type=float,
                    help="fixed RK4 step of the objective's solve, s (default 0.001)")
     p.add_argument("--step-kmh", type=float, help="speed spacing of the verification scan "
-                   "(default 0.5 km/h)")
+                   "(default 1 km/h for a street, 0.5 km/h for the seed layout)")
     p.add_argument("--no-lyapunov", dest="lyapunov", action="store_const", const=False,
                    help="skip the Lyapunov exponents of the reliability report")
     p.add_argument("--out", default="out", help="output folder (default out/)")

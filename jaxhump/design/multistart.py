@@ -197,12 +197,15 @@ def start_points(problem, starts: int, seed: int = 0) -> np.ndarray:
     first = np.asarray(problem.vector(problem.initial), dtype=float)[None, :]
     if starts == 1:
         return first
-    rng = np.random.default_rng(seed)
-    n, d = starts - 1, len(lo)
-    cells = np.stack([rng.permutation(n) for _ in range(d)], axis=1)
-    unit = (cells + rng.uniform(size=(n, d))) / n
+    unit = _latin_hypercube(np.random.default_rng(seed), starts - 1, len(lo))
     rest = lo + (hi - lo) * (0.1 + 0.8 * unit)
     return np.concatenate([first, rest])
+
+
+def _latin_hypercube(rng, n: int, d: int) -> np.ndarray:
+    """`n` points in `[0, 1)^d`, one in each `n`-th of every coordinate, shape (n, d)."""
+    cells = np.stack([rng.permutation(n) for _ in range(d)], axis=1)
+    return (cells + rng.uniform(size=(n, d))) / n
 
 
 def rank(f, c, ok, tol: float) -> np.ndarray:
@@ -231,9 +234,7 @@ def screen_designs(problem, objective, n: int, seed: int = 0, *, batch: int = 16
     check_int("batch", batch, 1)
     lo, hi = (np.asarray(b, dtype=float) for b in problem.box)
     rng = np.random.default_rng(seed + 1)  # not the starts' stream
-    d = len(lo)
-    cells = np.stack([rng.permutation(n) for _ in range(d)], axis=1)
-    x = lo + (hi - lo) * (cells + rng.uniform(size=(n, d))) / n
+    x = lo + (hi - lo) * _latin_hypercube(rng, n, len(lo))
     width = min(batch, n)
     evaluate = jax.jit(jax.vmap(objective.screened))
     parts = []
@@ -341,6 +342,10 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
     check_real("tol", tol, lo=0.0, lo_open=True)
     t0 = time.perf_counter()
     check_int("screen", screen, 0)
+    if screen and starts < 2:
+        raise ValueError(f"screen = {screen} needs starts >= 2 (the first start is the initial "
+                         f"design, the others the best screened ones), got starts = {starts}; "
+                         f"give screen = 0 for a local search from the initial design")
     obj = objective if objective is not None else make_objective(problem)
     lo, hi = (np.asarray(b) for b in (obj.lo, obj.hi))
     screened = None
@@ -407,13 +412,11 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
         raise FloatingPointError(
             "every evaluation of the objective failed or was non-finite; no design returned "
             f"(try a smaller dt, now {problem.dt:g} s)")
-    worst = np.where(acc, np.max(history["constraints"], axis=2, initial=-np.inf), np.inf)
-    feasible = acc & (worst <= tol)
-    if feasible.any():
-        flat = int(np.argmin(np.where(feasible, history["objective"], np.inf)))
-    else:
-        flat = int(np.argmin(worst))
+    n_cons = history["constraints"].shape[-1]
+    flat = int(rank(history["objective"].reshape(-1),
+                    history["constraints"].reshape(acc.size, n_cons), acc.reshape(-1), tol)[0])
     k, s = np.unravel_index(flat, acc.shape)
+    feasible = acc & (np.max(history["constraints"], axis=2, initial=-np.inf) <= tol)
     return SearchResult(problem=problem, history=history, best_x=history["x"][k, s].copy(),
                         best_objective=float(history["objective"][k, s]), best_start=int(s),
                         best_step=int(k), converged=bool(converged[s] and feasible[-1, s]),
@@ -423,12 +426,15 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
 
 def street_search(problem: StreetProblem, **kwargs) -> SearchResult:
     """`search` of a `StreetProblem` (the name the street's search had before there was one
-    search for every problem). Takes `search`'s arguments."""
+    search for every problem). Takes `search`'s arguments. Its result's `history` has an
+    axis over starts now, `(steps+1, starts, ...)`; `SearchResult.path` is the best start's
+    history with the shapes the street's search gave."""
     if not isinstance(problem, StreetProblem):
         raise TypeError(f"problem must be a jaxhump.design.StreetProblem, got "
                         f"{type(problem).__name__}")
     return search(problem, **kwargs)
 
 
-#: The street search's result is the one `SearchResult` (its former name).
+#: The street search's result is the one `SearchResult` (its former name; see `street_search`
+#: for the starts axis of its history).
 StreetSearch = SearchResult

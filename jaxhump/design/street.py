@@ -466,6 +466,12 @@ class StreetProblem:
             else:
                 raise ValueError(f"fleet vehicle = {r.vehicle!r} is not one of the presets "
                                  f"{list(presets)} nor of vehicles {sorted(custom)}")
+        for name, veh in built.items():
+            lo, hi = veh.seat_range()
+            if not lo <= float(self.x_seat) <= hi:
+                raise ValueError(f"x_seat = {float(self.x_seat):g} m is outside the accepted "
+                                 f"range [{lo:g}, {hi:g}] m of fleet vehicle {name!r} "
+                                 f"({type(veh).__name__}, its seat_range)")
         object.__setattr__(self, "_vehicles", built)
 
     # -- the design vector ------------------------------------------------------------------

@@ -37,16 +37,18 @@ class StreetDesign:
                  "between_humps": {...}},
      "initial":   {"layout": {name: value}, "units": {name: unit}},
      "optimised": {"layout": {...}, "units": {...}},
-     "requirements": [{"vehicle", "role", "metric", "unit", "threshold",
-                       "initial", "optimised", "at_kmh", "met", "met_initial",
+     "requirements": [{"vehicle", "role", "metric", "unit", "threshold", "threshold_label",
+                       "speeds_kmh", "initial", "optimised", "at_kmh", "met", "met_initial",
                        "at_kmh_initial", "objective_initial", "objective_optimised",
                        "multiplier", ["pass_speed_kmh", "pass_speed_kmh_initial"]}],
      "street_constraints": [{"name": "between humps", "unit": "km/h", "limit", "initial",
-                             "optimised", "met", "met_initial"}],
-     "terms": {"names": [...], "initial": [...], "optimised": [...]},
+                             "optimised", "met", "met_initial", "multiplier"}],
+     "terms": {"names": [...], "initial": [...], "optimised": [...],
+               "objective_initial", "objective_optimised"},
      "verdict": {"all_met": bool, "all_met_initial": bool, "summary": str},
-     "search": {"steps", "wall_s", "converged", "best_step", "rho", "rejected_steps",
-                "starts", "best_start", "screened", "per_variable", "feasible_starts",
+     "search": {"steps", "wall_s", "converged", "best_step", "rho", "interrupted",
+                "rejected_steps" (over every start), "method", "starts", "best_start",
+                "screened", "per_variable", "feasible_starts",
                 "best_constraints": {constraint: c}, "fronts": [{"between": [a, b],
                 "points": [[c_a, c_b], ...]}]},
      "verification": {"speeds_kmh": [...], "wall_s", "model": str,
@@ -93,13 +95,13 @@ def _evidence(result: SearchResult, names: list[str]) -> tuple[dict, str]:
     ev = result.evidence
     best = dict(zip(names, ev["best_constraints"]))
     failed = [j for j, c in enumerate(ev["best_constraints"]) if c > result.tol]
-    # Two requirements that the search met one at a time but never together conflict.
-    alone = [j for j in range(len(names)) if j not in failed]
-    worst = result.path["constraints"][result.best_step]
-    unmet = [j for j in alone if worst[j] > result.tol]
-    fronts = [{"between": [names[i], names[j]],
-               "points": result.front(i, j).round(6).tolist()}
-              for a, i in enumerate(unmet) for j in unmet[a + 1:]]
+    # A requirement met somewhere but not at the chosen design conflicts with the others:
+    # its front against each of them says how far meeting it leaves that one.
+    chosen = result.path["constraints"][result.best_step]
+    unmet = [j for j in range(len(names)) if j not in failed and chosen[j] > result.tol]
+    fronts = [{"between": [names[j], names[i]],
+               "points": result.front(j, i).round(6).tolist()}
+              for j in unmet for i in range(len(names)) if i != j]
     out = {"starts": ev["starts"], "best_start": int(result.best_start),
            "screened": ev["screened"], "per_variable": ev["per_variable"],
            "feasible_starts": ev["feasible_starts"], "best_constraints": best,
@@ -113,9 +115,10 @@ def _evidence(result: SearchResult, names: list[str]) -> tuple[dict, str]:
     if failed:
         looked += ("; never met anywhere it looked: " + ", ".join(
             f"{names[j]} (least miss {100 * best[names[j]]:.1f} %)" for j in failed))
-    if fronts:
-        looked += ("; met one at a time but not together: " + ", ".join(
-            " and ".join(f["between"]) for f in fronts) + " (their front is in design.json)")
+    if unmet:
+        looked += ("; met elsewhere but not together with the others: "
+                   + ", ".join(names[j] for j in unmet)
+                   + " (its fronts against each other requirement are in design.json)")
     return out, looked
 
 
@@ -245,8 +248,9 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, scree
                    "rejected_steps": int((~result.history["accepted"]).sum()),
                    **evidence,
                    "method": "augmented Lagrangian (PHR) around optax Adam, forward-mode "
-                             "gradients through fixed-step RK4, from the starts of a "
-                             "Latin-hypercube screen of the box"},
+                             "gradients through fixed-step RK4"
+                             + (", from the starts of a Latin-hypercube screen of the box"
+                                if screen else "")},
         "verification": {
             "speeds_kmh": [float(v) for v in speeds], "wall_s": float(wall_verify),
             "model": f"exact (no smoothing), adaptive Dopri8 rtol 1e-8, "

@@ -1,6 +1,8 @@
-"""The equations of motion of the half-vehicle (seed eqs. 6-10): the one vector field.
+"""The equations of motion: the one vector field, and the half-vehicle's (seed eqs. 6-10).
 
-State, everywhere in jaxhump: `y = [x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`
+`vector_field` is what every integrator calls; it is the vehicle model's own
+(`AbstractVehicleModel.vector_field`). The half-vehicle's state, everywhere it is used:
+`y = [x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`
 (m, m/s, rad, rad/s, m, m/s, m, m/s), measured from the static equilibrium, so `y = 0` is
 at rest on a flat road.
 

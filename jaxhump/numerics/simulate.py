@@ -1,4 +1,4 @@
-"""One trajectory of the half-vehicle: `simulate`, the checked front of `jaxhump.solve`."""
+"""One trajectory of a vehicle model: `simulate`, the checked front of `jaxhump.solve`."""
 
 from __future__ import annotations
 
@@ -128,10 +128,10 @@ def simulate(
     adjoint: diffrax.AbstractAdjoint | None = None,
     max_humps: int | None = None,
 ) -> SimulationResult:
-    """Simulate the half-vehicle driving over a road at constant speed.
+    """Simulate a vehicle model driving over a road at constant speed.
 
     Args:
-        vehicle: the half-vehicle.
+        vehicle: the vehicle model (`jaxhump.Vehicle`, `jaxhump.QuarterCar`, ...).
         road: the road, any `jaxhump.AbstractRoad` (e.g. `jaxhump.HumpRoad`).
         speed_kmh: forward speed, km/h, > 0.
         t_end: end time, s.

@@ -293,12 +293,13 @@ class KinkTimes(eqx.Module):
 
 
 class SimulationResult(eqx.Module):
-    """A trajectory of the half-vehicle, as `solve` and `jaxhump.simulate` return it.
+    """A trajectory of a vehicle model, as `solve` and `jaxhump.simulate` return it.
 
     Attributes:
         ts: save times, s, shape (n,). Saved at every step (`ts=None` in `solve`), entries
             past the last step are `inf`.
-        ys: states at `ts`, shape (n, 8), order `STATE_NAMES` (0 past the last step).
+        ys: states at `ts`, shape (n, n_states), in the order of the model's `state_names`
+            (0 past the last step).
         body_acc: body vertical acceleration `d xdot_b / dt` from the vector field, m/s^2, (n,).
         pitch_acc: body pitch acceleration, rad/s^2, (n,).
         hump_period: `T = s / v` of a periodic road, s (NaN for a road that does not repeat).
@@ -306,10 +307,12 @@ class SimulationResult(eqx.Module):
         num_steps: accepted solver steps.
         result: diffrax's result code (`diffrax.RESULTS`).
         ok: True when the solver succeeded and every state and acceleration is finite.
+        has_pitch: whether the model's body pitches (states 2 and 3 are its angle and
+            rate; `AbstractVehicleModel.has_pitch`), static.
     """
 
     ts: Float[Array, " n"]
-    ys: Float[Array, "n 8"]
+    ys: Float[Array, "n n_states"]
     body_acc: Float[Array, " n"]
     pitch_acc: Float[Array, " n"]
     hump_period: Float[Array, ""]
@@ -317,6 +320,7 @@ class SimulationResult(eqx.Module):
     num_steps: Int[Array, ""]
     result: diffrax.RESULTS = eqx.field(default=None)
     ok: Bool[Array, ""] = eqx.field(default=None)
+    has_pitch: bool = eqx.field(default=True, static=True)
 
 
 def _hump_period(road: AbstractRoad, speed_ms):
@@ -396,7 +400,7 @@ def _result(vehicle, road, speed_ms, ts, ys, dys, result, num_steps,
         ts=ts, ys=ys, body_acc=body_acc, pitch_acc=pitch_acc,
         hump_period=_hump_period(road, speed_ms),
         speed_kmh=jnp.asarray(speed_ms, dtype=float) / KMH_TO_MS,
-        num_steps=num_steps, result=result, ok=ok,
+        num_steps=num_steps, result=result, ok=ok, has_pitch=bool(vehicle.has_pitch),
     )
 
 

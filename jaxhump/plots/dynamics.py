@@ -36,8 +36,9 @@ def plot_bifurcation(ds, state: str = "x_b", ax=None, shade: bool = True, title:
         >>> fig = jaxhump.plot_bifurcation(ds, "theta")  # doctest: +SKIP
         >>> fig.savefig("bifurcation_theta.png")  # doctest: +SKIP
     """
-    if state not in STATE_NAMES:
-        raise ValueError(f"state = {state!r} is not one of {list(STATE_NAMES)}")
+    names = [str(s) for s in ds.state.values] if "state" in ds.coords else list(STATE_NAMES)
+    if state not in names:
+        raise ValueError(f"state = {state!r} is not one of {names}")
     if ax is None:
         from matplotlib.figure import Figure
 
@@ -62,7 +63,7 @@ def plot_bifurcation(ds, state: str = "x_b", ax=None, shade: bool = True, title:
             seen.add(label)
         ax.legend(loc="upper left", fontsize=8, framealpha=0.8)
     ax.set_xlabel("speed v [km/h]")
-    ax.set_ylabel(f"{state} at t = t_on + kT [{_UNITS[state]}]")
+    ax.set_ylabel(f"{state} at t = t_on + kT [{_UNITS.get(state, 'SI')}]")
     ax.set_xlim(speeds.min() - 0.2, speeds.max() + 0.2)
     ax.grid(alpha=0.3)
     if title is None:

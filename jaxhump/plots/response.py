@@ -21,6 +21,9 @@ def plot_response(result, title: str | None = None):
 
     ts = np.asarray(result.ts)
     ys = np.asarray(result.ys)
+    if ys.shape[-1] != 8:
+        raise ValueError(f"plot_response draws the half-vehicle's 8 states (body heave and "
+                         f"pitch, two wheels); this result has {ys.shape[-1]}")
     fig = Figure(figsize=(9, 9))
     axes = fig.subplots(4, 1, sharex=True)
     axes[0].plot(ts, ys[:, 0] * 1e3, lw=0.8)
