@@ -207,3 +207,16 @@ def test_the_seed_layout_gets_the_same_global_search():
 def test_a_screen_needs_a_start_beside_the_initial_design():
     with pytest.raises(ValueError, match=r"screen = 8 needs starts >= 2 .* got starts = 1"):
         design.search(_Problem(), objective=_Bump(), starts=1, screen=8, progress=False)
+
+
+def test_an_unmet_verdict_says_how_hard_the_search_looked():
+    from jaxhump.design.street_design import _evidence
+
+    res = design.search(_Problem(), objective=_Bump(peak=0.4), starts=4, screen=64,
+                        steps=20, inner=5, progress=False)
+    out, text = _evidence(res, ["car comfort"])
+    assert out["starts"] == 4 and out["screened"] == 64 and out["feasible_starts"] == 0
+    assert out["per_variable"] == pytest.approx(8.0)
+    assert "the search ran 4 start(s) of 20 steps" in text
+    assert "64 designs screened over the whole box (about 8.0 per variable)" in text
+    assert "never met anywhere it looked: car comfort (least miss" in text
