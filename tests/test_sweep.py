@@ -329,3 +329,18 @@ def test_cli_runs_resumes_and_refuses_another_grid(reference, tmp_path, capsys):
     assert "another grid" in capsys.readouterr().err
     assert cli_main(args + ["--duty", "0"]) == 2
     assert "duty = 0" in capsys.readouterr().err
+
+
+def test_cli_config_tables_keep_their_toml_types(tmp_path):
+    # A switch of the [vehicle] table is a TOML boolean: it reaches the vehicle as one (it
+    # was once turned into KEY=VALUE text and refused as "not a number").
+    from jaxhump.cli import main
+
+    cfg = tmp_path / "sweep.toml"
+    cfg.write_text("[grid]\nspeed = 50\nwidth = 1.0\nduty = 0.5\n"
+                   "[sweep]\nt_end = 0.2\nt_transient = 0.1\nmetrics = ['rms_body_acc']\n"
+                   "[vehicle]\nunilateral_tyres = true\nm_b = 1200.0\n")
+    store = tmp_path / "s.zarr"
+    assert main(["sweep", "--config", str(cfg), "--out", str(store), "--no-plot", "-q"]) == 0
+    attrs = jaxhump.open_sweep(store).attrs
+    assert attrs["vehicle_m_b"] == 1200.0 and bool(attrs["vehicle_unilateral_tyres"])

@@ -104,12 +104,13 @@ def _check_pairs(pairs: dict, cls, where: str) -> None:
             raise ValueError(f"{where} parameter {key} = {value!r} is not a number")
 
 
-def params_from_args(args, road_defaults: dict | None = None):
+def params_from_args(args, road_defaults: dict | None = None, tables: dict | None = None):
     """Build the vehicle and road from a preset, a TOML file and KEY=VALUE overrides.
 
     The vehicle starts from `--vehicle-preset` (default the seed's Table 1); the TOML
-    file's fields (checked by `load_params`) override it and the KEY=VALUE pairs win over
-    both.
+    file's fields (checked by `load_params`) override it, then `tables` (`{"vehicle": {...},
+    "road": {...}}`, fields another file's schema checked, e.g. a sweep configuration's),
+    and the KEY=VALUE pairs win over all.
 
     Returns:
         `(Vehicle, HumpRoad)`.
@@ -123,6 +124,8 @@ def params_from_args(args, road_defaults: dict | None = None):
         data = load_params(args.params, street=hasattr(args, "profile"))
         vehicle_kw.update(data["vehicle"])
         road_kw.update(data["road"])
+    vehicle_kw.update((tables or {}).get("vehicle", {}))
+    road_kw.update((tables or {}).get("road", {}))
     for where, option, cls, kw in (("vehicle", "--vehicle", Vehicle, vehicle_kw),
                                    ("road", "--road", HumpRoad, road_kw)):
         pairs = _parse_pairs(getattr(args, where), option)

@@ -237,12 +237,10 @@ def run(args) -> int:
                            or args.enveloping is not None or args.contact_length is not None):
         raise ValueError("--hump, --spacing, --humps, --first-at, --enveloping and "
                          "--contact-length shape a street: give --profile NAME")
-    # Tables of the config file act as --vehicle/--road pairs placed before the command
-    # line's, so that the command line wins.
-    args.vehicle = [f"{k}={v}" for k, v in cfg["vehicle"].items()] + list(args.vehicle)
-    if street is None:
-        args.road = [f"{k}={v}" for k, v in cfg["road"].items()] + list(args.road)
-    vehicle, road = params_from_args(args)
+    # The config file's tables (typed by its schema) come before the command line's
+    # --vehicle/--road pairs, so that the command line wins.
+    vehicle, road = params_from_args(
+        args, tables={"vehicle": cfg["vehicle"], "road": cfg["road"] if street is None else {}})
 
     for name in ("speed", "width", "duty", "height", "A", "sigma"):
         if getattr(args, name) is not None:
