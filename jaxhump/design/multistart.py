@@ -72,6 +72,12 @@ _KINDS = {
 }
 
 
+def _worst(c):
+    """The worst (largest) constraint of each design, `c` (..., n_cons) -> (...); `-inf`
+    without constraints, so that every design of such a problem is feasible."""
+    return np.max(c, axis=-1, initial=-np.inf)
+
+
 def _kind(problem, objective):
     for cls, kind in _KINDS.items():
         if isinstance(problem, cls):
@@ -133,19 +139,13 @@ class SearchResult:
         """The problem's initial design (the first start's first point)."""
         return np.asarray(self.history["x"][0, 0])
 
-    def _evaluated(self):
-        """Every design the search evaluated that was accepted: `x` (m, n_vars), `f` (m,),
-        `c` (m, n_cons), the screened designs first."""
-        acc = self.history["accepted"]
-        xs = [self.history["x"][acc]]
-        fs = [self.history["objective"][acc]]
-        cs = [self.history["constraints"][acc]]
+    def _evaluated_constraints(self) -> np.ndarray:
+        """The constraints of every design the search evaluated and accepted, (m, n_cons),
+        the screened designs first."""
+        cs = [self.history["constraints"][self.history["accepted"]]]
         if self.screen is not None:
-            ok = self.screen["ok"]
-            xs.insert(0, self.screen["x"][ok])
-            fs.insert(0, self.screen["objective"][ok])
-            cs.insert(0, self.screen["constraints"][ok])
-        return np.concatenate(xs), np.concatenate(fs), np.concatenate(cs)
+            cs.insert(0, self.screen["constraints"][self.screen["ok"]])
+        return np.concatenate(cs)
 
     @property
     def evidence(self) -> dict:
@@ -159,9 +159,8 @@ class SearchResult:
         searched: <= `tol` where that requirement alone can be met in the search's model).
         """
         acc = self.history["accepted"]
-        worst = np.where(acc, np.max(self.history["constraints"], axis=2, initial=-np.inf),
-                         np.inf)
-        _, _, c = self._evaluated()
+        worst = np.where(acc, _worst(self.history["constraints"]), np.inf)
+        c = self._evaluated_constraints()
         n_screen = 0 if self.screen is None else int(self.screen["x"].shape[0])
         n_vars = self.history["x"].shape[-1]
         return {"starts": int(acc.shape[1]), "steps": int(acc.shape[0] - 1),
@@ -178,8 +177,7 @@ class SearchResult:
             `(k, 2)` values of `(c_i, c_j)`, sorted by `c_i`: where two requirements
             conflict, how far meeting one leaves the other.
         """
-        _, _, c = self._evaluated()
-        pts = c[:, [i, j]]
+        pts = self._evaluated_constraints()[:, [i, j]]
         order = np.lexsort((pts[:, 1], pts[:, 0]))
         front, best_j = [], np.inf
         for p in pts[order]:
@@ -212,7 +210,7 @@ def rank(f, c, ok, tol: float) -> np.ndarray:
     """Indices of designs, best first: feasible ones (worst constraint <= `tol`) by least
     objective, then infeasible ones by least worst violation, failed ones last."""
     f, c, ok = np.asarray(f), np.asarray(c), np.asarray(ok, dtype=bool)
-    worst = np.max(c, axis=-1, initial=-np.inf) if c.ndim == 2 else np.full(f.shape, -np.inf)
+    worst = _worst(c) if c.ndim == 2 else np.full(f.shape, -np.inf)
     feasible = ok & (worst <= tol)
     key_group = np.where(feasible, 0, np.where(ok, 1, 2))
     key_value = np.where(feasible, f, np.where(ok, worst, np.inf))
@@ -340,12 +338,12 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
     check_real("growth", growth, lo=1.0)
     check_real("rho_max", rho_max, lo=float(rho))
     check_real("tol", tol, lo=0.0, lo_open=True)
-    t0 = time.perf_counter()
     check_int("screen", screen, 0)
     if screen and starts < 2:
         raise ValueError(f"screen = {screen} needs starts >= 2 (the first start is the initial "
                          f"design, the others the best screened ones), got starts = {starts}; "
                          f"give screen = 0 for a local search from the initial design")
+    t0 = time.perf_counter()
     obj = objective if objective is not None else make_objective(problem)
     lo, hi = (np.asarray(b) for b in (obj.lo, obj.hi))
     screened = None
@@ -380,7 +378,7 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
             rec["rho"] = rho_now.copy()
             records.append(rec)
             bar.update(1)
-            worst = np.max(rec["constraints"], axis=1, initial=-np.inf)
+            worst = _worst(rec["constraints"])
             if rec["accepted"].any():
                 best_f = min(best_f, float(np.min(rec["objective"][rec["accepted"]])))
             postfix = {"f": f"{best_f:.4f}"}
@@ -416,10 +414,10 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
     flat = int(rank(history["objective"].reshape(-1),
                     history["constraints"].reshape(acc.size, n_cons), acc.reshape(-1), tol)[0])
     k, s = np.unravel_index(flat, acc.shape)
-    feasible = acc & (np.max(history["constraints"], axis=2, initial=-np.inf) <= tol)
+    ends_feasible = acc[-1, s] and _worst(history["constraints"][-1, s]) <= tol
     return SearchResult(problem=problem, history=history, best_x=history["x"][k, s].copy(),
                         best_objective=float(history["objective"][k, s]), best_start=int(s),
-                        best_step=int(k), converged=bool(converged[s] and feasible[-1, s]),
+                        best_step=int(k), converged=bool(converged[s] and ends_feasible),
                         wall_s=time.perf_counter() - t0, interrupted=interrupted,
                         tol=float(tol), screen=screened)
 
