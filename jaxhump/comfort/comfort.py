@@ -97,14 +97,6 @@ def seat_acceleration(result: SimulationResult, x_seat=0.0) -> Float[Array, " n"
     return seat_acc(result.body_acc, result.pitch_acc, result.ys, x_seat)
 
 
-def check_seat(vehicle, seat) -> None:
-    """Refuse a seat position the vehicle model cannot report (`seat_range`), by name."""
-    lo, hi = vehicle.seat_range()
-    if not lo <= float(seat) <= hi:
-        raise ValueError(f"seat = {float(seat):g} m is outside the accepted range [{lo:g}, "
-                         f"{hi:g}] m of a {type(vehicle).__name__} (its seat_range)")
-
-
 def _placed_road(road: AbstractRoad, t_on, n_humps, zone_length):
     """The road of a passage (`AbstractRoad.for_passage`), `t_on` checked first."""
     if t_on is not None:
@@ -387,7 +379,7 @@ def comfort_vs_speed(
     if record not in ("own", "shared"):
         raise ValueError(f"record = {record!r} is not one of 'own', 'shared'")
     check_model(vehicle, road)
-    check_seat(vehicle, seat)
+    vehicle.check_seat(seat)
     road = _placed_road(road, t_on, n_humps, zone_length)
 
     v_ms = speeds * KMH_TO_MS

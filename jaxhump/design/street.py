@@ -467,11 +467,8 @@ class StreetProblem:
                 raise ValueError(f"fleet vehicle = {r.vehicle!r} is not one of the presets "
                                  f"{list(presets)} nor of vehicles {sorted(custom)}")
         for name, veh in built.items():
-            lo, hi = veh.seat_range()
-            if not lo <= float(self.x_seat) <= hi:
-                raise ValueError(f"x_seat = {float(self.x_seat):g} m is outside the accepted "
-                                 f"range [{lo:g}, {hi:g}] m of fleet vehicle {name!r} "
-                                 f"({type(veh).__name__}, its seat_range)")
+            veh.check_seat(self.x_seat, "x_seat",
+                           f"fleet vehicle {name!r} ({type(veh).__name__})")
         object.__setattr__(self, "_vehicles", built)
 
     # -- the design vector ------------------------------------------------------------------

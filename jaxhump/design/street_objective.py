@@ -283,7 +283,7 @@ class StreetObjective:
     @property
     def n_constraints(self) -> int:
         """One constraint per requirement of the fleet, and the between-humps speed."""
-        return len(self.problem.fleet) + 1
+        return len(self.constraint_names)
 
     def screened(self, x):
         """`(f, c, ok)` at design vector `x` without gradient (traceable): what

@@ -81,6 +81,15 @@ class AbstractVehicleModel(eqx.Module):
         report (a model without pitch: only its centre, 0)."""
         return (0.0, 0.0)
 
+    def check_seat(self, seat, field: str = "seat", owner: str | None = None) -> None:
+        """Refuse a seat position outside `seat_range`, naming `field` and the vehicle
+        (`owner`, default its class)."""
+        lo, hi = self.seat_range()
+        if not lo <= float(seat) <= hi:
+            owner = f"a {type(self).__name__}" if owner is None else owner
+            raise ValueError(f"{field} = {float(seat):g} m is outside the accepted range "
+                             f"[{lo:g}, {hi:g}] m of {owner} (its seat_range)")
+
     def power_forms(self, smoothing: float = 0.0):
         """How the springs' powers are taken, decided before tracing (see
         `jaxhump.power_forms`); None where the model has no such choice."""

@@ -22,6 +22,7 @@ from jaxtyping import Array, Float
 
 from ..core.validation import check_real, to_real
 from .interface import AbstractVehicleModel
+from .vector_field import _damper
 
 __all__ = ["QuarterCar"]
 
@@ -106,19 +107,15 @@ class QuarterCar(AbstractVehicleModel):
         return 0.0
 
     def _suspension_rate(self, y):
+        """`xdot_b - xdot_w`, m/s: the damper's velocity, positive in tension."""
         return y[..., 1] - y[..., 3]
 
     def vector_field(self, t, y, args):
         """`dy/dt` (4,) at time `t` (s) and state `y` (4,) (the module's equations)."""
         z, zdot, _, _ = args.road.wheel_inputs(t, args.speed, self.wheelbase)
         x_b, xd_b, x_w, xd_w = (y[..., i] for i in range(4))
-        rate = xd_b - xd_w
-        eps = args.smoothing
-        if eps == 0.0:
-            c = jnp.where(rate >= 0.0, self.c_su, self.c_sd)
-        else:
-            c = self.c_sd + (self.c_su - self.c_sd) * 0.5 * (1.0 + jnp.tanh(rate / eps))
-        f_s = self.k_s * (x_b - x_w) + c * rate
+        f_s = self.k_s * (x_b - x_w) + _damper(self.c_su, self.c_sd, self._suspension_rate(y),
+                                               args.smoothing)
         f_t = self.k_t * (x_w - z) + self.c_t * (xd_w - zdot)
         return jnp.stack([xd_b, -f_s / self.m_b, xd_w, (f_s - f_t) / self.m_w], axis=-1)
 

@@ -733,13 +733,15 @@ def solve_with_tangents(vehicle: Vehicle, road_of, p, directions, speed_ms, y0, 
 def _tangents_by_jvp(vehicle, road_of, p, directions, speed_ms, y0, t0, t1, options):
     """`solve_with_tangents` of any vehicle model: `jax.jvp` of the scan loop along each
     direction."""
-    def run(q):
+    def run(q):  # the differentiated outputs, and the whole result as aux
         res = _solve_scan(vehicle, road_of(q), speed_ms, y0, t0, t1, None, options)
-        return res, (res.ys, res.body_acc, res.pitch_acc)
+        return (res.ys, res.body_acc, res.pitch_acc), res
 
-    result, _ = run(p)
-    ys, body_acc, pitch_acc = jax.vmap(
-        lambda e: jax.jvp(lambda q: run(q)[1], (p,), (e,))[1])(directions)
+    def along(e):  # under vmap over e alone, the primal solve stays unbatched: once
+        _, tangents, res = jax.jvp(run, (p,), (e,), has_aux=True)
+        return tangents, res
+
+    (ys, body_acc, pitch_acc), result = jax.vmap(along, out_axes=(0, None))(directions)
     return result, RoadTangents(ys, body_acc, pitch_acc)
 
 

@@ -44,7 +44,7 @@ import numpy as np
 from jax.sharding import PartitionSpec as P
 
 from .. import __version__
-from ..comfort.comfort import check_seat, record_times, window_mask
+from ..comfort.comfort import record_times, window_mask
 from ..comfort.metrics import METRICS, Record, settings_attrs
 from ..core.validation import KMH_TO_MS, check_int
 from ..model.interface import AbstractVehicleModel
@@ -515,7 +515,7 @@ def _check_arguments(grid, vehicle, road, settings, chunk_size, workers, retries
     if not isinstance(settings, SweepSettings):
         raise TypeError(f"settings must be a jaxhump.SweepSettings, got "
                         f"{type(settings).__name__}")
-    check_seat(vehicle, settings.seat)
+    vehicle.check_seat(settings.seat)
     check_int("chunk_size", chunk_size, 1)
     check_int("workers", workers, 0)
     check_int("retries", retries, 0)
