@@ -150,7 +150,7 @@ def jaxhump_scan(speeds, proto, rtol, dt=None, located=False):
     else:
         options = jaxhump.SolverOptions(loop="scan", dt=dt, locate_switches=located)
     return jaxhump.scan_speeds(
-        jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, t_end=proto["t_end"],
+        jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, t_end=proto["t_end"],
         t_transient=proto["t_first"], x0="seed", options=options,
         samples_per_period=1, classify=False, progress=False,
     )
@@ -174,7 +174,7 @@ def check_peers_against_jaxhump() -> dict:
 
     import jaxhump
 
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     v = 54.0 * KMH
     p = _peers.parameters(veh, road, v)
     y0 = _peers.seed_state(p)
@@ -271,7 +271,7 @@ def run_protocol(name, proto, opts, timer, rows):
     speeds = proto["speeds"]
     n = speeds.size
     sub = ref_subset(n, proto["n_ref"])
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     params = [_peers.parameters(veh, road, v * KMH) for v in speeds]
     y0 = _peers.seed_state(params[0])
     t_end, t_first = proto["t_end"], proto["t_first"]

@@ -239,7 +239,7 @@ def child(problem: dict, calls: int, variant: str, save: str | None) -> dict:
     for _ in range(calls):
         events.clear()
         w0, c0 = time.perf_counter(), time.process_time()
-        ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds,
+        ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds,
                                  chunk_size=chunk, progress=False, classify=False, **kw)
         out.append({"wall_s": time.perf_counter() - w0, "cpu_s": time.process_time() - c0,
                     "parts": _parts(events)})

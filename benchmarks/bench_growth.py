@@ -69,7 +69,7 @@ def main() -> None:
 
     import jaxhump
 
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     chunk = 64
     options = None if opts.dt is None else jaxhump.SolverOptions(loop="scan", dt=opts.dt)
     name = "growth" if opts.dt is None else "growth_fixed"

@@ -50,7 +50,7 @@ except ImportError:  # a checkout from before it
 repeat = int(sys.argv[1])
 problem = optimize.DesignProblem(v_min=20.0, v_limit=30.0, width_bounds=(0.7, 3.0),
                                  duty_bounds=(0.2, 0.8),
-                                 road=jaxhump.HumpRoad(h=0.03, A=0.0))
+                                 road=jaxhump.Street.seed(h=0.03, A=0.0))
 obj = optimize.Objective(problem)
 u = jnp.asarray(np.stack([np.asarray(obj.to_u(x)) for x in start_points(problem, 4)]))
 opt = optax.adam(0.15)
@@ -115,7 +115,7 @@ def main(argv=None):
     if args.before != "none":
         _before_after(args.before)
     problem = optimize.DesignProblem(
-        initial={"width": 2.5, "duty": 0.25}, road=jaxhump.HumpRoad(h=0.03, A=0.0),
+        initial={"width": 2.5, "duty": 0.25}, road=jaxhump.Street.seed(h=0.03, A=0.0),
         above_weight=1.0, n_speeds=6, n_above=3, n_phases=2,
     )
     obj = optimize.Objective(problem)

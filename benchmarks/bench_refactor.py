@@ -1,11 +1,12 @@
-"""The scan, the comfort scan and the design gradient before and after the one-path refactor.
+"""The scan, the comfort scan and the design gradient before and after a refactor.
 
-The refactor ("one way through the code": one `SolverOptions` and one solve, one result
-type, one chunked map, one metric registry) must change no number and cost no time. This
-script measures both, in one run: it checks out the code as it was before the refactor
-(`--before`, default `f1b1425`, the last commit with the five solve paths) into a temporary
-git worktree, and runs each workload in fresh processes, alternating old and new code
-(`PYTHONPATH` picks the tree), so that load from the rest of the machine hits both alike.
+A refactor (the one-path one: one `SolverOptions` and one solve, one result type, one
+chunked map, one metric registry; the one-road one: the seed's road a `Street`) must change
+no number and cost no time. This script measures both, in one run: it checks out the code
+as it was before (`--before`, default `f1b1425`, the last commit with the five solve paths)
+into a temporary git worktree, and runs each workload in fresh processes, alternating old
+and new code (`PYTHONPATH` picks the tree), so that load from the rest of the machine hits
+both alike.
 
 Workloads, all on the seed vehicle and road:
 - `scan`: `scan_speeds` at 32 speeds 45-70 km/h, 20 s from the equilibrium, Poincare
@@ -50,6 +51,8 @@ def best(fn):
     best.cpu = min(cs)
     return first, min(ts), out
 
+# `HumpRoad`: the seed road's name in every revision (a class before the seed's road was a
+# Street, its named constructor since).
 veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
 if which == "scan":
     speeds = np.linspace(45.0, 70.0, 32)

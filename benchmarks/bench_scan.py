@@ -40,16 +40,17 @@ except ImportError as err:  # benchmark-only dependency (pyproject extra "bench"
 
 def _rhs_factory(vehicle, road):
     """A numba right-hand side identical to jaxhump.vector_field (exact model, lag rear)."""
-    if road.rear_wheel != "lag" or road.n_humps is not None or road.corner_width != 0.0:
-        raise ValueError("the numba baseline implements the endless exact road, rear lag")
+    seed = road.seed_layout()
+    if seed is None or seed["rear_wheel"] != "lag" or seed["n_humps"] is not None \
+            or seed["corner_width"] != 0.0:
+        raise ValueError("the numba baseline implements the seed's endless exact road, rear lag")
     p = {f: float(getattr(vehicle, f)) for f in (
         "m_b", "m_f", "m_r", "J", "g", "l_f", "l_r", "k_f1", "k_r1", "k_f2", "k_r2",
         "n_f1", "n_r1", "n_f2", "n_r2", "c_f1u", "c_f1d", "c_r1u", "c_r1d",
         "c_f2u", "c_f2d", "c_r2u", "c_r2d")}
     ds = vehicle.static_deflections()
     dsf1, dsr1, dsf2, dsr2 = (float(x) for x in (ds.f1, ds.r1, ds.f2, ds.r2))
-    h, s1, s2, A, sigma, t_on = (float(x) for x in (road.h, road.s1, road.s2, road.A,
-                                                    road.sigma, road.t_on))
+    h, s1, s2, A, sigma, t_on = (seed[k] for k in ("h", "s1", "s2", "A", "sigma", "t_on"))
     s = s1 + s2
     a = 0.25 * s1
     wb = p["l_f"] + p["l_r"]
@@ -172,7 +173,7 @@ def main() -> None:
     if opts.quick:
         speeds = speeds[::8]
     sub = np.unique(np.r_[np.arange(0, speeds.size, max(1, speeds.size // 8)), speeds.size - 1])
-    vehicle, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    vehicle, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     y0 = np.asarray(vehicle.seed_initial_state())
     v_ms = speeds * KMH_TO_MS
     print(f"seed scan: {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} km/h, {t_end:g} s, "
@@ -200,7 +201,7 @@ def main() -> None:
         return out
 
     i0 = int(sub[len(sub) // 2])
-    period = float(road.width) / v_ms[i0]
+    period = float(road.period_length) / v_ms[i0]
     n_i = int(np.sum(np.isfinite(ref[len(sub) // 2, :, 0])))
     t_eval = np.arange(n_i) * period
     sol = solve_ivp(fun, (0.0, t_eval[-1]), y0, method="DOP853", t_eval=t_eval, rtol=1e-12,
@@ -239,7 +240,7 @@ def main() -> None:
         t_run = time.perf_counter() - t
         e = _err(pts[sub][:, :ref.shape[1]], ref)
         errs.append(max(e[0] / 1e-3, e[1] / 1e-3))  # combined, relative to ~1 mm / 1 mrad
-        n_steps = sum((math.floor(t_end / (float(road.width) / v) + 1e-9)) * n_per
+        n_steps = sum((math.floor(t_end / (float(road.period_length) / v) + 1e-9)) * n_per
                       for v in v_ms)
         costs.append(t_run / n_steps)
         print(f"{'numba RK4 dt = T/' + str(n_per):<42} {t_run:8.2f}   {e[0]:.2e}     {e[1]:.2e}")
@@ -247,7 +248,7 @@ def main() -> None:
     print(f"  RK4 observed order on this forcing: {order:.2f} (the road's slope jumps at the "
           f"trapezoid's corners, so the tire damper force is discontinuous in time)")
     cost = float(np.median(costs))
-    total_periods = sum(math.floor(t_end / (float(road.width) / v) + 1e-9) for v in v_ms)
+    total_periods = sum(math.floor(t_end / (float(road.period_length) / v) + 1e-9) for v in v_ms)
     for label, t_jax, e in rows:
         target = max(e[0] / 1e-3, e[1] / 1e-3)
         n_match = n_list[-1] * (errs[-1] / target) ** (1.0 / order)
@@ -269,7 +270,7 @@ def main() -> None:
         t = time.perf_counter()
         e_max = [0.0, 0.0]
         for j, i in enumerate(pick):
-            per = float(road.width) / v_ms[i]
+            per = float(road.period_length) / v_ms[i]
             k = int(np.where(sub == i)[0][0])
             n_i = int(np.sum(np.isfinite(ref[k, :, 0])))
             te = np.arange(n_i) * per

@@ -81,7 +81,7 @@ def main() -> None:
         return elapsed, store
 
     # Plain: every point in one vmapped call.
-    job = _sweep._job(grid, settings, jaxhump.Vehicle(), jaxhump.HumpRoad(), grid.shape)
+    job = _sweep._job(grid, settings, jaxhump.Vehicle(), jaxhump.Street.seed(), grid.shape)
     lanes = _sweep._block_lanes(grid, grid.shape, (0,) * len(grid.shape))
     t = time.perf_counter()
     plain = _sweep.compute_block(job, lanes)

@@ -53,7 +53,7 @@ def main() -> None:
     opts = ap.parse_args()
 
     vehicle = jaxhump.Vehicle()
-    road = jaxhump.HumpRoad(rear_wheel=opts.rear_wheel)
+    road = jaxhump.Street.seed(rear_wheel=opts.rear_wheel)
     t_tr, t_av, t_al = opts.t_transient, opts.t_average, opts.t_align
     print(f"seed vehicle and road (rear wheel: {opts.rear_wheel}); transient {t_tr:g} s, "
           f"window {t_av:g} s, {opts.k} exponents, renormalised every {opts.renorm:g} s")

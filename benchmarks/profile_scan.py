@@ -77,8 +77,9 @@ def make_segment_scan(vehicle, road, solver, rtol, atol, n_periods, max_steps=40
     def one(speed, y0):
         args = jaxhump.ModelArgs(vehicle=vehicle, road=road, speed=speed)
         period = road.hump_period(speed)
-        a = 0.25 * road.s1
-        front = jnp.stack([0.0 * a, a, road.s1 - a, road.s1]) / speed
+        s1 = road.humps[0].s1
+        a = 0.25 * s1
+        front = jnp.stack([0.0 * a, a, s1 - a, s1]) / speed
         rear = jnp.mod(front + vehicle.wheelbase / speed, period)
         offs = jnp.sort(jnp.concatenate([front, rear]))
 
@@ -170,7 +171,7 @@ def make_period_scan(vehicle, road, solver, rtol, atol, n_periods, max_humps, co
 
 def segment_points(ends, y0, speeds, road, prob):
     """Poincare points (for t >= t_first, up to t_end) from the period-end states."""
-    s, t_on = float(road.width), float(road.t_on)
+    s, t_on = float(road.period_length), float(road.t_on)
     out = []
     for i, v in enumerate(speeds):
         period = s / (v * KMH)
@@ -183,7 +184,7 @@ def segment_points(ends, y0, speeds, road, prob):
 
 def n_periods_for(speeds, road, prob):
     return int(np.floor((prob["t_end"] - float(road.t_on)) * speeds.max() * KMH
-                        / float(road.width) + 1e-9))
+                        / float(road.period_length) + 1e-9))
 
 
 def rhs_costs(n_eval: int) -> dict:
@@ -195,7 +196,7 @@ def rhs_costs(n_eval: int) -> dict:
 
     import jaxhump
 
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     v = 54.0 * KMH
     p = _peers.parameters(veh, road, v)
     y0 = _peers.seed_state(p)
@@ -259,7 +260,7 @@ def shard_child(quick: bool, rtol: float) -> None:
     import jaxhump
 
     prob = problem(quick)
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     n_p = n_periods_for(prob["speeds"], road, prob)
     f = make_segment_scan(veh, road, diffrax.Dopri8(), rtol, rtol * 1e-2, n_p, carry_dt=True)
     sp = jnp.asarray(prob["speeds"] * KMH)
@@ -286,7 +287,7 @@ def cache_child(quick: bool, rtol: float) -> None:
 
     t_import = time.perf_counter() - t0
     prob = problem(quick)
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     f = make_segment_scan(veh, road, diffrax.Dopri8(), rtol, rtol * 1e-2,
                           n_periods_for(prob["speeds"], road, prob), carry_dt=True)
     sp = jnp.asarray(prob["speeds"] * KMH)
@@ -334,7 +335,7 @@ def main() -> None:
     prob = problem(opts.quick)
     sections = set(opts.sections.split(","))
     speeds = prob["speeds"]
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     sub = np.unique(np.round(np.linspace(0, speeds.size - 1, prob["n_ref"])).astype(int))
     params = [_peers.parameters(veh, road, v * KMH) for v in speeds]
     y0 = _peers.seed_state(params[0])
@@ -394,7 +395,7 @@ def main() -> None:
     n_p = n_periods_for(speeds, road, prob)
     sp = jnp.asarray(speeds * KMH)
     y0s = jnp.tile(jnp.asarray(veh.seed_initial_state()), (speeds.size, 1))
-    s_w, wb = float(road.width), float(veh.wheelbase)
+    s_w, wb = float(road.period_length), float(veh.wheelbase)
     v_lo = float(speeds.min()) * KMH
     mh = _max_humps(float(speeds.max()) * KMH, 0.0, s_w / v_lo + wb / v_lo, s_w, wb)
 

@@ -151,7 +151,7 @@ def main() -> None:
     out = Path(opts.out)
     out.mkdir(parents=True, exist_ok=True)
 
-    vehicle, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    vehicle, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     speeds = np.round(np.arange(45.0, 70.0 + 1e-9, 0.2), 1)
     chosen = speeds[np.unique(np.round(np.linspace(0, speeds.size - 1, 6)).astype(int))]
     params = [peers.parameters(vehicle, road, v * jaxhump.KMH_TO_MS) for v in chosen]

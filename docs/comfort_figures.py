@@ -65,7 +65,7 @@ def _scan(road, speeds, tag, **kw):
         import pandas as pd
 
         ds = pd.read_csv(path).set_index("speed").to_xarray()
-        ds.attrs.update(s1_m=float(road.s1), s2_m=float(road.s2))
+        ds.attrs.update(s1_m=road.seed_layout()["s1"], s2_m=road.seed_layout()["s2"])
         return ds
     t0 = time.time()
     ds = jaxhump.comfort_vs_speed(VEHICLE, road, speeds, metric="wk_rms",

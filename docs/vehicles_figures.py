@@ -77,7 +77,7 @@ def figures() -> None:
     # 2. A small car over one steep 100 mm trapezoid hump (ramps 0.5 m long, 1:5) at
     #    30 km/h: the seed's force laws (bilateral tyres, no stops) against unilateral
     #    tyres and travel stops.
-    road = jaxhump.HumpRoad(h=0.1, s1=2.0, s2=20.0, A=0.0, t_on=0.2, n_humps=1)
+    road = jaxhump.Street.seed(h=0.1, s1=2.0, s2=20.0, A=0.0, t_on=0.2, n_humps=1)
     on = vehicles.preset("small_car")
     off = dataclasses.replace(on, unilateral_tyres=False, travel_stops=False)
     t_end, speed = 1.6, 30.0

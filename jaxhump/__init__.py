@@ -125,6 +125,7 @@ if TYPE_CHECKING:  # the public names (read by __getattr__ below: add new ones h
     from .road.profiles import Sinusoidal as Sinusoidal
     from .road.profiles import Trapezoid as Trapezoid
     from .road.profiles import standard_profiles as standard_profiles
+    from .road.roughness import Roughness as Roughness
     from .road.seed import HumpRoad as HumpRoad
     from .road.street import SpeedProfile as SpeedProfile
     from .road.street import Street as Street

@@ -108,7 +108,7 @@ def test_hump_model_flat_road_linear_limit():
     veh = dataclasses.replace(
         veh, c_f1d=veh.c_f1u, c_r1d=veh.c_r1u, c_f2d=veh.c_f2u, c_r2d=veh.c_r2u
     )
-    args = jaxhump.ModelArgs(veh, jaxhump.HumpRoad(h=0.0, A=0.0), jnp.asarray(50.0 / 3.6))
+    args = jaxhump.ModelArgs(veh, jaxhump.Street.seed(h=0.0, A=0.0), jnp.asarray(50.0 / 3.6))
     y0 = jnp.zeros(8)
     jac = jax.jacfwd(lambda y: jaxhump.vector_field(0.0, y, args))(y0)
     ref = np.sort(np.linalg.eigvals(np.asarray(jac)).real)[::-1][:4]

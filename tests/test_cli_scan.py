@@ -65,7 +65,7 @@ def test_params_file_and_overrides(tmp_path, capsys):
         (["--params", "no_such_file.toml"], "does not exist"),
         (["--vehicle", "m_x=3"], "unknown key"),
         (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
-        (["--road", "n_humps=inf"], "HumpRoad.n_humps = inf is outside the accepted range"),
+        (["--road", "n_humps=inf"], "road n_humps = inf is outside the accepted range"),
         (["--fixed-steps"], "--fixed-steps needs --dt"),
         (["--locate-switches"], "--locate-switches needs --fixed-steps and --dt"),
     ],

@@ -1,6 +1,5 @@
 """Passages, seat acceleration, comfort scans, bands, gradients and the `comfort` command."""
 
-import dataclasses
 import json
 
 import jax
@@ -19,7 +18,7 @@ SPEEDS = [40.0, 50.0]
 
 @pytest.fixture(scope="module")
 def smooth_run():
-    road = jaxhump.HumpRoad(A=0.0, t_on=0.2, n_humps=4, corner_width=0.02)
+    road = jaxhump.Street.seed(A=0.0, t_on=0.2, n_humps=4, corner_width=0.02)
     return jaxhump.simulate(VEHICLE, road, 30.0, 1.5, dt_save=1e-3)
 
 
@@ -51,7 +50,7 @@ def test_vibration_amplitude_and_strength_of_known_signals():
 @pytest.fixture(scope="module")
 def passage40():
     # The slowest speed of SPEEDS: its record has the scan's length, so one compile serves.
-    return jaxhump.passage(VEHICLE, jaxhump.HumpRoad(), SPEEDS[0], **SCAN)
+    return jaxhump.passage(VEHICLE, jaxhump.Street.seed(), SPEEDS[0], **SCAN)
 
 
 def test_passage_windows_and_rest_before_the_zone(passage40):
@@ -70,15 +69,15 @@ def test_passage_windows_and_rest_before_the_zone(passage40):
 
 
 def test_zone_length_rounds_up_to_whole_periods():
-    road = jaxhump.HumpRoad(s1=0.4, s2=0.6)
-    assert road.zone_humps(None, 2.5) == 3.0
-    assert road.zone_humps(None, 3.0) == 3.0
-    assert road.zone_humps(4, None) == 4.0
+    road = jaxhump.Street.seed(s1=0.4, s2=0.6)
+    assert road.zone_periods(None, 2.5) == 3.0
+    assert road.zone_periods(None, 3.0) == 3.0
+    assert road.zone_periods(4, None) == 4.0
 
 
 @pytest.fixture(scope="module")
 def small_scan():
-    return jaxhump.comfort_vs_speed(VEHICLE, jaxhump.HumpRoad(), SPEEDS, progress=False, **SCAN)
+    return jaxhump.comfort_vs_speed(VEHICLE, jaxhump.Street.seed(), SPEEDS, progress=False, **SCAN)
 
 
 def test_comfort_vs_speed_matches_a_single_passage(small_scan, passage40):
@@ -160,15 +159,15 @@ def test_relative_threshold():
      lambda: jaxhump.vibration_bands([1.0, 2.0], [1.0, np.nan], 0.5),
      lambda: jaxhump.relative_threshold([], 1.5),
      lambda: jaxhump.relative_threshold([1.0], 0.0),
-     lambda: jaxhump.passage(VEHICLE, jaxhump.HumpRoad(), 50.0),  # endless zone
-     lambda: jaxhump.passage(VEHICLE, jaxhump.HumpRoad(), 50.0, n_humps=3, zone_length=3.0),
-     lambda: jaxhump.passage(VEHICLE, jaxhump.HumpRoad(), -5.0, n_humps=3),
-     lambda: jaxhump.passage(VEHICLE, jaxhump.HumpRoad(), 50.0, n_humps=2.5),
-     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.HumpRoad(), [], n_humps=3),
-     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.HumpRoad(), [50, 40], n_humps=3),
-     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.HumpRoad(), [40], n_humps=3,
+     lambda: jaxhump.passage(VEHICLE, jaxhump.Street.seed(), 50.0),  # endless zone
+     lambda: jaxhump.passage(VEHICLE, jaxhump.Street.seed(), 50.0, n_humps=3, zone_length=3.0),
+     lambda: jaxhump.passage(VEHICLE, jaxhump.Street.seed(), -5.0, n_humps=3),
+     lambda: jaxhump.passage(VEHICLE, jaxhump.Street.seed(), 50.0, n_humps=2.5),
+     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.Street.seed(), [], n_humps=3),
+     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.Street.seed(), [50, 40], n_humps=3),
+     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.Street.seed(), [40], n_humps=3,
                                       metric="loudness"),
-     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.HumpRoad(), [40], n_humps=3,
+     lambda: jaxhump.comfort_vs_speed(VEHICLE, jaxhump.Street.seed(), [40], n_humps=3,
                                       window="all"),
      lambda: jaxhump.seat_acceleration(None, float("nan")),
      lambda: jaxhump.presets.round_top_humps(spacing=2.0),
@@ -180,17 +179,17 @@ def test_bad_inputs_raise(call):
 
 
 def test_presets_are_the_documented_layouts():
-    bars = jaxhump.presets.rumble_bars(2.0)
-    assert (float(bars.s1), float(bars.s2), float(bars.h), float(bars.A)) == (0.3, 1.7, 0.02, 0.0)
+    bars = jaxhump.presets.rumble_bars(2.0).seed_layout()
+    assert (bars["s1"], bars["s2"], bars["h"], bars["A"]) == (0.3, 1.7, 0.02, 0.0)
     humps = jaxhump.presets.round_top_humps(100.0, n_humps=4)
-    assert float(humps.width) == 100.0 and float(humps.n_humps) == 4.0
+    assert float(humps.period_length) == 100.0 and float(humps.n_periods) == 4.0
     seed = jaxhump.presets.seed_humps(1.2, 0.55)
-    assert float(seed.s1) == pytest.approx(0.66) and float(seed.sigma) == 10.0
+    assert float(seed.humps[0].s1) == pytest.approx(0.66) and float(seed.roughness.sigma) == 10.0
 
 
 # --- gradients of the weighted r.m.s. with respect to the layout -------------------------
 
-GRAD_ROAD = jaxhump.HumpRoad(s1=0.5, s2=0.5, A=0.0015, t_on=0.3, n_humps=5, corner_width=0.02)
+GRAD_ROAD = jaxhump.Street.seed(s1=0.5, s2=0.5, A=0.0015, t_on=0.3, n_humps=5, corner_width=0.02)
 GRAD_DT = 2e-3
 
 
@@ -198,7 +197,7 @@ def weighted_rms_of_layout(s1, s2):
     # Fixed-step RK4 on the smoothed model: the discrete solution is a smooth function of
     # s1 and s2, so its exact gradient and central differences agree tightly (an adaptive
     # controller's step choices would add step-size noise to the differences).
-    road = dataclasses.replace(GRAD_ROAD, s1=s1, s2=s2)
+    road = GRAD_ROAD.with_seed_layout(s1=s1, s2=s2)
     ts = jnp.arange(0.0, 1.4 + GRAD_DT / 2, GRAD_DT)
     res = jaxhump.simulate(VEHICLE, road, 40.0, 1.4, ts=ts, dt=5e-4, smoothing=1e-3,
                            max_humps=16)

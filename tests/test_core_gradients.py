@@ -53,7 +53,7 @@ TOL = 1e-3  # relative
 
 def objective(p):
     s1, s2, h, c_f2u, k_f2 = p
-    road = jaxhump.HumpRoad(s1=s1, s2=s2, h=h, corner_width=0.02)
+    road = jaxhump.Street.seed(s1=s1, s2=s2, h=h, corner_width=0.02)
     vehicle = dataclasses.replace(jaxhump.Vehicle(), c_f2u=c_f2u, k_f2=k_f2)
     res = jaxhump.simulate(vehicle, road, 54.0, T_END, ts=TS, rtol=1e-10, atol=1e-12,
                            smoothing=1e-3, max_humps=64)

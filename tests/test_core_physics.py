@@ -22,8 +22,8 @@ T_END = 2.0
 TS = np.linspace(0.0, T_END, 201)
 MAX_HUMPS = 64
 SEED = jaxhump.Vehicle()
-FLAT = jaxhump.HumpRoad(h=0.0, A=0.0)
-ROAD = jaxhump.HumpRoad()
+FLAT = jaxhump.Street.seed(h=0.0, A=0.0)
+ROAD = jaxhump.Street.seed()
 
 
 def sim(vehicle, road, speed_kmh, **kw):
@@ -82,7 +82,7 @@ def test_set_up_on_the_host_has_jaxs_bits(cars):
         for a, b in zip(jax.tree.leaves(host.static_deflections()),
                         jax.tree.leaves(car.static_deflections()), strict=True):
             assert np.asarray(a).tobytes() == np.asarray(b).tobytes()
-    road = jaxhump.HumpRoad.from_width_duty(1.3, 0.37)
+    road = jaxhump.Street.seed_from_width_duty(1.3, 0.37)
     speeds = np.linspace(10.0, 30.0, 7)
     assert np.array_equal(on_host(road).hump_period(speeds), np.asarray(road.hump_period(speeds)))
 
@@ -133,7 +133,7 @@ def test_linear_limit_forced_by_the_roughness_sine_matches_matrix_exponential():
     one is switched on when the rear wheel enters the zone, at t = L / v.
     """
     veh = linear_vehicle()
-    road = jaxhump.HumpRoad(h=0.0, A=0.0015, sigma=10.0)
+    road = jaxhump.Street.seed(h=0.0, A=0.0015, sigma=10.0)
     v = 54.0 * jaxhump.KMH_TO_MS
     omega = 2 * np.pi * 10.0 / 1.0 * v
     p = {f.name: float(getattr(veh, f.name)) for f in dataclasses.fields(veh)}
@@ -393,19 +393,19 @@ def exact_trapezoid(p, h, s1, s2):
 
 @pytest.mark.parametrize("duty", [0.3, 0.5, 0.65])
 def test_exact_trapezoid_shape_and_duty(duty):
-    road = jaxhump.HumpRoad.from_width_duty(1.2, duty, h=0.03, A=0.0)
+    road = jaxhump.Street.seed_from_width_duty(1.2, duty, h=0.03, A=0.0)
     p = np.linspace(0.0, 6.0, 24001)
     z, _ = road.height(jnp.asarray(p))
     np.testing.assert_allclose(np.asarray(z), exact_trapezoid(p, 0.03, 1.2 * duty, 1.2 * (1 - duty)),
                                atol=1e-14)
     assert np.mean(np.asarray(z)[:-1] > 1e-12) == pytest.approx(duty, abs=1e-3)
-    assert float(road.duty) == pytest.approx(duty) and float(road.width) == pytest.approx(1.2)
+    assert float(road.humps[0].s1 / road.period_length) == pytest.approx(duty) and float(road.period_length) == pytest.approx(1.2)
     assert float(road.hump_period(15.0)) == pytest.approx(1.2 / 15.0)
 
 
 @pytest.mark.parametrize("corner_width", [0.0, 0.02])
 def test_slope_is_derivative_of_height(corner_width):
-    road = jaxhump.HumpRoad(s1=0.45, s2=0.55, corner_width=corner_width)
+    road = jaxhump.Street.seed(s1=0.45, s2=0.55, corner_width=corner_width)
     p = np.linspace(-0.3, 4.0, 2001) + 1e-4
     d = 1e-6
     z_plus, _ = road.height(jnp.asarray(p + d))
@@ -425,8 +425,8 @@ def test_slope_is_derivative_of_height(corner_width):
 def test_rear_wheel_lag_and_seed_sign():
     L, v = float(SEED.wheelbase), 15.0
     t = np.linspace(0.0, 1.0, 501)
-    lag = jaxhump.HumpRoad(t_on=0.2)
-    seed = jaxhump.HumpRoad(t_on=0.2, rear_wheel="seed")
+    lag = jaxhump.Street.seed(t_on=0.2)
+    seed = jaxhump.Street.seed(t_on=0.2, rear_wheel="seed")
     x_fd, _, x_rd, _ = lag.wheel_inputs(jnp.asarray(t), v, L)
     x_fd_later, _, _, _ = lag.wheel_inputs(jnp.asarray(t - L / v), v, L)
     np.testing.assert_allclose(np.asarray(x_rd), np.asarray(x_fd_later), atol=1e-15)
@@ -441,22 +441,22 @@ def test_rear_wheel_lag_and_seed_sign():
 
 @pytest.mark.parametrize("corner_width", [0.0, 0.02])
 def test_flat_before_zone_and_after_last_hump(corner_width):
-    road = jaxhump.HumpRoad(t_on=1.0, n_humps=3, corner_width=corner_width)
+    road = jaxhump.Street.seed(t_on=1.0, n_humps=3, corner_width=corner_width)
     w = corner_width / 2
     p = np.linspace(-2.0, 6.0, 8001)
     z, dz = road.height(jnp.asarray(p))
     outside = (p < -w) | (p > 3.0 + w)
     assert np.all(np.asarray(z)[outside] == 0.0) and np.all(np.asarray(dz)[outside] == 0.0)
     assert np.max(np.asarray(z)[(p > 0) & (p < 3)]) > 0.02
-    assert float(road.zone_length()) == pytest.approx(3.0)
+    assert float(road.n_periods * road.period_length) == pytest.approx(3.0)
 
 
 def test_rounded_corners_converge_and_have_continuous_slope():
     p = np.linspace(-0.2, 3.0, 64001)
-    exact_z, exact_dz = (np.asarray(a) for a in jaxhump.HumpRoad().height(jnp.asarray(p)))
+    exact_z, exact_dz = (np.asarray(a) for a in jaxhump.Street.seed().height(jnp.asarray(p)))
     errs = []
     for w in (0.04, 0.02, 0.01, 0.005):
-        z, dz = (np.asarray(a) for a in jaxhump.HumpRoad(corner_width=w).height(jnp.asarray(p)))
+        z, dz = (np.asarray(a) for a in jaxhump.Street.seed(corner_width=w).height(jnp.asarray(p)))
         errs.append(np.max(np.abs(z - exact_z)))
         # Continuous slope: neighbouring samples differ by O(grid), never by a jump.
         assert np.max(np.abs(np.diff(dz))) < 0.2 * np.max(np.abs(np.diff(exact_dz)))
@@ -471,7 +471,7 @@ def test_rounded_road_is_smooth_in_layout():
     p = jnp.asarray(2.3)
 
     def z_of(s1):
-        return jaxhump.HumpRoad(s1=s1, s2=1.0 - s1, corner_width=0.02).height(p)[0]
+        return jaxhump.Street.seed(s1=s1, s2=1.0 - s1, corner_width=0.02).height(p)[0]
 
     s1 = jnp.linspace(0.3, 0.7, 4001)
     dz = np.asarray(jax.vmap(jax.grad(z_of))(s1))
@@ -482,7 +482,7 @@ def test_rounded_road_is_smooth_in_layout():
 def test_corner_times_given_to_the_controller_cover_both_wheels(rear_wheel):
     from jaxhump.road.abstract import hump_count_bound
 
-    road = jaxhump.HumpRoad(s1=0.4, s2=0.4, t_on=0.1, rear_wheel=rear_wheel)
+    road = jaxhump.Street.seed(s1=0.4, s2=0.4, t_on=0.1, rear_wheel=rear_wheel)
     # t1 such that a list that reaches only one wheelbase ahead would miss a hump.
     L, v, t0, t1 = float(SEED.wheelbase), 60 / 3.6, 0.3, 1.524
     n = hump_count_bound(v, t0, t1, 0.8, L)

@@ -170,7 +170,7 @@ def reference_solution(P, road_kw, speed_kmh, x0, rear_lead, ts=TS):
 # ---------------------------------------------------------------- the comparison
 def run_jaxhump(P, road_kw, speed_kmh, x0, rear_wheel):
     veh = jaxhump.Vehicle(**P)
-    road = jaxhump.HumpRoad(**road_kw, rear_wheel=rear_wheel)
+    road = jaxhump.Street.seed(**road_kw, rear_wheel=rear_wheel)
     res = jaxhump.simulate(veh, road, speed_kmh, T_END, ts=TS, x0=x0, max_humps=MAX_HUMPS)
     return np.asarray(res.ys)
 

@@ -17,7 +17,7 @@ T_END = 0.5
 TS = np.linspace(0.0, T_END, 51)
 MAX_HUMPS = 32  # passed explicitly: a traced speed cannot size the corner list itself
 VEH = jaxhump.Vehicle()
-ROAD = jaxhump.HumpRoad()
+ROAD = jaxhump.Street.seed()
 SPEEDS = np.array([47.6, 54.0, 64.0])
 
 
@@ -56,7 +56,7 @@ def test_jit_equals_plain_and_does_not_retrace(speed_fn):
         np.testing.assert_allclose(np.asarray(ys), ys0, rtol=0, atol=1e-13)
         np.testing.assert_allclose(np.asarray(acc), acc0, rtol=0, atol=1e-11)
     # A different vehicle and road of the same structure reuse the trace too.
-    speed_fn(dataclasses.replace(VEH, m_b=1000.0), dataclasses.replace(ROAD, s1=0.4),
+    speed_fn(dataclasses.replace(VEH, m_b=1000.0), ROAD.with_seed_layout(s1=0.4),
              jnp.asarray(np.float64(50.0)), jnp.asarray(TS), Y0)
 
 
@@ -74,7 +74,7 @@ def test_jit_with_seed_start_in_graph_agrees_to_solver_tolerance():
 # provided the road has rounded corners: a stage that lands on an exact corner (54 km/h on
 # a 1e-4 s grid does) takes one slope or the other depending on the last ulp.
 DT = 2e-4
-ROUND = jaxhump.HumpRoad(corner_width=0.01)
+ROUND = jaxhump.Street.seed(corner_width=0.01)
 
 
 def test_vmap_over_speeds():
@@ -96,7 +96,7 @@ def test_vmap_over_speeds():
 def test_vmap_over_vehicles_and_roads():
     vehicles = [dataclasses.replace(VEH, m_b=m, c_f2u=c) for m, c in [(1100.0, 450.0),
                                                                         (1250.0, 550.0)]]
-    roads = [jaxhump.HumpRoad(s1=s1, s2=s2, h=h, corner_width=0.01) for s1, s2, h in [(0.4, 0.6, 0.02),
+    roads = [jaxhump.Street.seed(s1=s1, s2=s2, h=h, corner_width=0.01) for s1, s2, h in [(0.4, 0.6, 0.02),
                                                                      (0.55, 0.5, 0.03)]]
 
     def f(vehicle, road):
@@ -165,15 +165,15 @@ def test_simulate_refuses_bad_input_before_compiling(no_compile, kwargs, message
         (lambda: jaxhump.Vehicle(J=float("nan")), r"Vehicle.J = nan"),
         (lambda: jaxhump.Vehicle(k_f2=float("inf")), r"Vehicle.k_f2 = inf"),
         (lambda: jaxhump.Vehicle(c_r2d=-1.0), r"Vehicle.c_r2d = -1 N\*s/m .*\[0, inf\)"),
-        (lambda: jaxhump.HumpRoad(s1=0.0), r"HumpRoad.s1 = 0 m .*\(0, inf\)"),
-        (lambda: jaxhump.HumpRoad(s2=-0.1), r"HumpRoad.s2 = -0.1 m .*\(0, inf\)"),
-        (lambda: jaxhump.HumpRoad(h=float("nan")), r"HumpRoad.h = nan"),
-        (lambda: jaxhump.HumpRoad(n_humps=2.5), r"HumpRoad.n_humps = 2.5 is not a whole number"),
-        (lambda: jaxhump.HumpRoad(corner_width=0.3), r"HumpRoad.corner_width = 0.3 m .*\[0, 0.125\]"),
-        (lambda: jaxhump.HumpRoad(rear_wheel="lead"), r"HumpRoad.rear_wheel = 'lead' is not one of"),
-        (lambda: jaxhump.HumpRoad.from_width_duty(1.0, 1.2), r"duty = 1.2 is outside the accepted range \(0, 1\)"),
-        (lambda: jaxhump.HumpRoad.from_width_duty(1.0, 0.0), r"duty = 0 .*\(0, 1\)"),
-        (lambda: jaxhump.HumpRoad.from_width_duty(-1.0, 0.5), r"width = -1 m .*\(0, inf\)"),
+        (lambda: jaxhump.Street.seed(s1=0.0), r"Street.seed s1 = 0 m .*\(0, 50\]"),
+        (lambda: jaxhump.Street.seed(s2=-0.1), r"Street.seed s2 = -0.1 m .*\(0, inf\)"),
+        (lambda: jaxhump.Street.seed(h=float("nan")), r"Street.seed h = nan"),
+        (lambda: jaxhump.Street.seed(n_humps=2.5), r"Street.seed n_humps = 2.5 is not a whole number"),
+        (lambda: jaxhump.Street.seed(corner_width=0.3), r"Street.seed corner_width = 0.3 m .*\[0, 0.125\]"),
+        (lambda: jaxhump.Street.seed(rear_wheel="lead"), r"Street.seed rear_wheel = 'lead' is not one of"),
+        (lambda: jaxhump.Street.seed_from_width_duty(1.0, 1.2), r"duty = 1.2 is outside the accepted range \(0, 1\)"),
+        (lambda: jaxhump.Street.seed_from_width_duty(1.0, 0.0), r"duty = 0 .*\(0, 1\)"),
+        (lambda: jaxhump.Street.seed_from_width_duty(-1.0, 0.5), r"width = -1 m .*\(0, inf\)"),
     ],
 )
 def test_parameters_refuse_bad_values(make, message):

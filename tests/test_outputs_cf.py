@@ -26,7 +26,7 @@ import xarray as xr
 import jaxhump
 
 VEHICLE = jaxhump.Vehicle()
-ROAD = jaxhump.HumpRoad()
+ROAD = jaxhump.Street.seed()
 SCHEMA_KEY = re.compile(r"(^|_)(schema|store|sweep)_version$")
 
 

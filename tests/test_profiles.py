@@ -101,7 +101,7 @@ def test_flat_top_defaults_and_gradient_form():
 
 def test_trapezoid_matches_one_period_of_the_seed_road():
     trap = Trapezoid(h=0.02, s1=0.5)
-    road = jaxhump.HumpRoad(h=0.02, s1=0.5, s2=0.5, A=0.0, n_humps=1)
+    road = jaxhump.Street.seed(h=0.02, s1=0.5, s2=0.5, A=0.0, n_humps=1)
     x = jnp.linspace(-0.2, 0.9, 1101)
     np.testing.assert_allclose(trap.height(x)[0], road.height(x)[0], atol=1e-15)
 
@@ -162,7 +162,8 @@ def test_gradients_against_central_differences(make, base):
         (lambda: FlatTop(ramp=0.05), "FlatTop.ramp = 0.05 m is outside the accepted range "
                                      "[0.075, 50]"),
         (lambda: FlatTop(ramp=float("nan")), "FlatTop.ramp = nan m"),
-        (lambda: Trapezoid(s1=0.05), "Trapezoid.s1 = 0.05 m"),
+        (lambda: Trapezoid(s1=60.0), "Trapezoid.s1 = 60 m is outside the accepted range (0, 50]"),
+        (lambda: Trapezoid(corner_width=0.2), "Trapezoid.corner_width = 0.2 m is outside"),
         (lambda: RumbleBars(pitch=0.2), "RumbleBars.pitch = 0.2 m is outside the accepted "
                                         "range [0.3, 50]"),
         (lambda: RumbleBars(bevel=0.2), "RumbleBars.bevel = 0.2 m"),

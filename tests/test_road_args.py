@@ -54,7 +54,7 @@ def test_positions_profiles_cams_and_slowing():
 
 
 def test_seed_is_the_default_and_toml_street_table(tmp_path):
-    seed = jaxhump.HumpRoad()
+    seed = jaxhump.Street.seed()
     assert road_from_args(_args([]), seed) is seed
     cfg = tmp_path / "p.toml"
     cfg.write_text('[street]\nprofile = "round_top"\nhumps = 2\nspacing = 50.0\n'
@@ -168,6 +168,6 @@ def test_a_scan_gets_the_endless_street_and_refuses_finite_layouts(capsys, tmp_p
 def test_a_params_file_without_a_street_table_leaves_the_seed_road(tmp_path):
     params = tmp_path / "car.toml"
     params.write_text("[vehicle]\nm_b = 1200.0\n[road]\nh = 0.03\n")
-    seed = jaxhump.HumpRoad(h=0.03)
+    seed = jaxhump.Street.seed(h=0.03)
     assert road_from_args(_args(["--params", str(params)]), seed) is seed
     assert road_from_args(_args(["--params", str(params)]), seed, periodic=True) is seed

@@ -18,7 +18,7 @@ KW = {"t_end": 1.5, "t_transient": 0.5, "chunk_size": 2, "progress": False}
 
 @pytest.fixture(scope="module")
 def model():
-    return jaxhump.Vehicle(), jaxhump.HumpRoad()
+    return jaxhump.Vehicle(), jaxhump.Street.seed()
 
 
 @pytest.fixture(scope="module")
@@ -33,7 +33,7 @@ def test_protocol_and_labels(scan, model):
     assert list(ds.state.values) == list(jaxhump.STATE_NAMES)
     assert ds.speed.attrs["units"] == "km/h"
     np.testing.assert_allclose(ds.speed.values, [50.0, 50.2, 50.4])
-    period = float(road.width) / (SPEEDS / 3.6)
+    period = float(road.period_length) / (SPEEDS / 3.6)
     np.testing.assert_allclose(ds.hump_period.values, period, rtol=1e-14)
     # First Poincare time: the first multiple of T at or after the transient.
     k = ds.t_first.values / period
@@ -79,8 +79,8 @@ def test_netcdf_round_trip(scan, model, tmp_path):
     xr.testing.assert_identical(scan, back)
     vehicle, road = jaxhump.scan_params(back)
     v0, r0 = model
-    assert float(vehicle.c_f2d) == float(v0.c_f2d) and float(road.s1) == float(r0.s1)
-    assert road.n_humps is None and road.rear_wheel == r0.rear_wheel
+    assert float(vehicle.c_f2d) == float(v0.c_f2d) and road.seed_layout()["s1"] == r0.seed_layout()["s1"]
+    assert road.n_periods is None and road.rear_wheel == r0.rear_wheel
     with pytest.raises(FileNotFoundError, match="does not exist"):
         jaxhump.load_scan(tmp_path / "missing.nc")
 

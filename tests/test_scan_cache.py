@@ -21,7 +21,7 @@ KW = {"t_end": 1.5, "t_transient": 0.5, "chunk_size": 2, "progress": False}
 
 @pytest.fixture(scope="module")
 def model():
-    return jaxhump.Vehicle(), jaxhump.HumpRoad()
+    return jaxhump.Vehicle(), jaxhump.Street.seed()
 
 
 @pytest.fixture(scope="module")
@@ -73,7 +73,7 @@ _PROBE = COMPILER_LOG + textwrap.dedent("""
     import json
     import jaxhump
 
-    ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], t_end=0.3,
+    ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), [50.0], t_end=0.3,
                              samples_per_period=2, chunk_size=1, classify=False,
                              progress=False)
     print(json.dumps({

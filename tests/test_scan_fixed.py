@@ -29,7 +29,7 @@ def fixed(dt, **kw):
 
 def test_matches_the_independent_reference():
     veh = jaxhump.Vehicle(**TABLE1)
-    road = jaxhump.HumpRoad(**SEED_ROAD)
+    road = jaxhump.Street.seed(**SEED_ROAD)
     ds = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(5e-4), **PROTOCOL)
     assert ds.attrs["loop"] == "scan" and ds.attrs["solver"] == "RK4"
     for i, v in enumerate(SPEEDS):
@@ -49,7 +49,7 @@ def test_matches_the_independent_reference():
     dict(rear_wheel="seed"),              # eq. 5 as printed: the rear wheel leads
 ])
 def test_agrees_with_the_adaptive_scan(road_kw):
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad(**road_kw)
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed(**road_kw)
     ref = jaxhump.scan_speeds(veh, road, SPEEDS, rtol=1e-11, atol=1e-13, **PROTOCOL)
     got = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(5e-4), **PROTOCOL)
     np.testing.assert_array_equal(got.n_valid, ref.n_valid)
@@ -63,7 +63,7 @@ def test_agrees_with_the_adaptive_scan(road_kw):
 
 
 def test_converges_as_the_steps_shrink():
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     ref = jaxhump.scan_speeds(veh, road, SPEEDS, rtol=1e-12, atol=1e-14, **PROTOCOL)
 
     def error(dt):
@@ -81,7 +81,7 @@ def test_located_switches_restore_the_order():
     # With the suspension dampers' switches located inside the steps, RK4 at 1 ms comes
     # within 6e-10 m of the independent reference, against 2e-8 m without (measured).
     veh = jaxhump.Vehicle(**TABLE1)
-    road = jaxhump.HumpRoad(**SEED_ROAD)
+    road = jaxhump.Street.seed(**SEED_ROAD)
     plain = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(1e-3), **PROTOCOL)
     located = jaxhump.scan_speeds(veh, road, SPEEDS, options=fixed(1e-3, locate_switches=True),
                                   **PROTOCOL)
@@ -109,10 +109,10 @@ def test_located_switches_in_many_lanes_at_once():
     # decide whether a switch just at a step's end falls inside it).
     kw = dict(PROTOCOL, options=fixed(1e-3, locate_switches=True))
     speeds = 52.0 + 1e-6 * np.arange(6)
-    many = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
-    alone = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, chunk_size=1,
+    many = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, **kw)
+    alone = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, chunk_size=1,
                                 **kw)
-    ref = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, rtol=1e-12,
+    ref = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, rtol=1e-12,
                               atol=1e-14, **PROTOCOL)
     np.testing.assert_array_equal(many.num_steps.values, alone.num_steps.values)
     for ds in (many, alone):
@@ -134,19 +134,19 @@ def test_located_switches_refuse_what_they_cannot_do():
         jaxhump.SolverOptions(loop="scan", dt=1e-3, solver=diffrax.Ralston(),
                               locate_switches=True)
     with pytest.raises(ValueError, match="locate_switches = True is used by scan_speeds"):
-        jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.1,
+        jaxhump.solve(jaxhump.Vehicle(), jaxhump.Street.seed(), 15.0, jnp.zeros(8), 0.0, 0.1,
                       None, fixed(1e-3, locate_switches=True))
 
 
 def test_grid_holds_every_corner_and_sample():
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad(s1=0.45, s2=0.75)
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed(s1=0.45, s2=0.75)
     wb = float(veh.wheelbase)
     T = float(road.hump_period(45.0 / 3.6))
     phases, is_sample = phase_grid(road, wb, T, 2e-3, 4)
     assert phases[0] == 0.0 and phases[-1] == 1.0 and np.all(np.diff(phases) > 0)
     assert np.max(np.diff(phases)) * T <= 2e-3 * (1 + 1e-12)
-    s, a = float(road.width), 0.25 * float(road.s1)
-    corners = np.array([0.0, a, float(road.s1) - a, float(road.s1)]) / s
+    s, a = float(road.period_length), 0.25 * float(road.humps[0].s1)
+    corners = np.array([0.0, a, float(road.humps[0].s1) - a, float(road.humps[0].s1)]) / s
     for c in np.concatenate([corners, np.mod(corners + wb / s, 1.0), [0.25, 0.5, 0.75]]):
         assert np.min(np.abs(phases - c)) < 1e-12, c
     starts = phases[:-1][is_sample == 1.0]
@@ -186,9 +186,9 @@ SHARDED = textwrap.dedent("""
     kw = dict(t_end=1.2, t_transient=0.4, x0="seed", progress=False, classify=False,
               chunk_size=3, options=jaxhump.SolverOptions(loop="scan", dt=1e-3))
     speeds = [46.0, 52.0, 58.0, 64.0, 69.0]
-    split = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
+    split = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, **kw)
     scan_module.device_mesh = lambda: None
-    one = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), speeds, **kw)
+    one = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), speeds, **kw)
     print(json.dumps({
         "devices": len(jax.local_devices()),
         "equal": all(np.array_equal(split[v].values, one[v].values, equal_nan=True)

@@ -36,6 +36,7 @@ from jaxhump.core.schema import (
     load,
 )
 from jaxhump.design import schema as design_schema
+from jaxhump.road.seed import SeedRoadFields
 from jaxhump.sweep.grid import PROFILES, SETTINGS_TABLE, SweepGrid, SweepSettings, sweep_schema
 
 
@@ -199,7 +200,7 @@ def test_fields_tables_follow_the_classes():
     assert vehicle.names == tuple(f.name for f in dataclasses.fields(jaxhump.Vehicle))
     kinds = {key.name: key.kind for key in vehicle.keys}
     assert kinds["degressive_dampers"] == Bool() and kinds["m_b"] == Number()
-    road = {key.name: key.kind for key in fields_table(jaxhump.HumpRoad).keys}
+    road = {key.name: key.kind for key in fields_table(SeedRoadFields).keys}
     assert road["rear_wheel"] == Text(("lag", "seed")) and road["n_humps"] == Number()
 
 

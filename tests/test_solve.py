@@ -64,7 +64,7 @@ def test_keywords_are_shorthand_for_options_fields():
 
 
 def test_options_and_keywords_give_the_same_trajectory():
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     a = jaxhump.simulate(veh, road, 54.0, 0.3, rtol=1e-6, atol=1e-9)
     b = jaxhump.simulate(veh, road, 54.0, 0.3,
                          options=jaxhump.SolverOptions(rtol=1e-6, atol=1e-9))
@@ -77,7 +77,7 @@ def test_any_abstract_road_drives_simulate_as_the_hump_road_does():
     # to either controller, the two runs are the same computation.
     veh = jaxhump.Vehicle()
     flat = jaxhump.simulate(veh, FlatRoad(), 50.0, 1.0)
-    humps = jaxhump.simulate(veh, jaxhump.HumpRoad(h=0.0, A=0.0), 50.0, 1.0,
+    humps = jaxhump.simulate(veh, jaxhump.Street.seed(h=0.0, A=0.0), 50.0, 1.0,
                              options=jaxhump.SolverOptions(jump_times="none"))
     np.testing.assert_allclose(np.asarray(flat.ys), np.asarray(humps.ys), rtol=0, atol=1e-15)
     assert np.max(np.abs(np.asarray(flat.ys))) < 1e-8  # near the equilibrium it starts at
@@ -85,7 +85,7 @@ def test_any_abstract_road_drives_simulate_as_the_hump_road_does():
 
 
 def test_scan_refuses_a_road_that_does_not_repeat_by_name():
-    with pytest.raises(TypeError, match="a FlatRoad does not repeat"):
+    with pytest.raises(TypeError, match="this FlatRoad does not repeat"):
         jaxhump.scan_speeds(jaxhump.Vehicle(), FlatRoad(), [50.0], t_end=1.0)
 
 
@@ -95,7 +95,7 @@ def test_comfort_refuses_a_road_without_crossing_times():
 
 
 def test_humps_bound_is_a_power_of_two_that_covers_the_span():
-    road = jaxhump.HumpRoad(s1=0.4, s2=0.4)
+    road = jaxhump.Street.seed(s1=0.4, s2=0.4)
     n = road.humps_bound(60 / 3.6, 2.5, 0.3, 1.524)
     assert n == 64 and n >= (60 / 3.6) * (1.524 - 0.3) / 0.8 + 2 * 2.5 / 0.8
     assert FlatRoad().humps_bound(60 / 3.6, 2.5, 0.0, 1.0) == 0
@@ -135,7 +135,7 @@ def test_report_failures_names_the_speeds():
 
 
 def test_kink_times_for_the_lyapunov_routine_follow_the_road():
-    args = jaxhump.ModelArgs(jaxhump.Vehicle(), jaxhump.HumpRoad(), jnp.asarray(15.0))
+    args = jaxhump.ModelArgs(jaxhump.Vehicle(), jaxhump.Street.seed(), jnp.asarray(15.0))
     kinks = jaxhump.KinkTimes.for_model(args, 0.1)
     assert isinstance(kinks, eqx.Module) and kinks.max_humps == args.road.humps_bound(
         15.0, args.vehicle.wheelbase, 0.0, 0.1)
@@ -143,7 +143,7 @@ def test_kink_times_for_the_lyapunov_routine_follow_the_road():
     want = np.asarray(args.road.kink_times(15.0, args.vehicle.wheelbase, 0.0, 0.1,
                                            kinks.max_humps))
     np.testing.assert_array_equal(got, want)
-    rounded = jaxhump.ModelArgs(jaxhump.Vehicle(), jaxhump.HumpRoad(corner_width=0.02),
+    rounded = jaxhump.ModelArgs(jaxhump.Vehicle(), jaxhump.Street.seed(corner_width=0.02),
                                 jnp.asarray(15.0))
     assert jaxhump.KinkTimes.for_model(rounded, 0.1) is None
 
@@ -155,7 +155,7 @@ def _fixed_step_pair(solver, road, dt, span):
 
 
 @pytest.mark.parametrize("solver, road", [
-    (jaxhump.RK4(), jaxhump.HumpRoad()),
+    (jaxhump.RK4(), jaxhump.Street.seed()),
     (diffrax.Dopri5(), jaxhump.Street.equally_spaced(
         jaxhump.RoundTop(), 2, 8.0, first_at=1.0, enveloping=jaxhump.MovingAverage(0.2))),
 ])
@@ -180,21 +180,21 @@ def test_scan_loop_takes_diffrax_fixed_steps(solver, road):
 def test_entry_points_that_save_at_given_times_refuse_the_scan_loop():
     opts = jaxhump.SolverOptions(dt=1e-3, loop="scan")
     with pytest.raises(ValueError, match="simulate and comfort_vs_speed save at given times"):
-        jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 50.0, 0.2, options=opts)
+        jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(), 50.0, 0.2, options=opts)
     with pytest.raises(ValueError, match="simulate and comfort_vs_speed save at given times"):
-        jaxhump.comfort_vs_speed(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0], options=opts,
+        jaxhump.comfort_vs_speed(jaxhump.Vehicle(), jaxhump.Street.seed(), [50.0], options=opts,
                                  progress=False)
 
 
 def test_scan_loop_reports_the_step_limit_and_refuses_save_times():
     opts = jaxhump.SolverOptions(dt=1e-2, max_steps=10, loop="scan").resolved(
         span=0.2, max_humps=0)
-    res = jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.2,
+    res = jaxhump.solve(jaxhump.Vehicle(), jaxhump.Street.seed(), 15.0, jnp.zeros(8), 0.0, 0.2,
                         None, opts)
     assert res.result == diffrax.RESULTS.max_steps_reached and not bool(res.ok)
     assert int(np.sum(np.isfinite(np.asarray(res.ts)))) == 10
     with pytest.raises(ValueError, match="loop = 'scan' saves every step"):
-        jaxhump.solve(jaxhump.Vehicle(), jaxhump.HumpRoad(), 15.0, jnp.zeros(8), 0.0, 0.2,
+        jaxhump.solve(jaxhump.Vehicle(), jaxhump.Street.seed(), 15.0, jnp.zeros(8), 0.0, 0.2,
                       jnp.linspace(0.0, 0.2, 5), opts)
 
 
@@ -214,7 +214,7 @@ def test_solve_with_tangents_is_the_forward_derivative_of_the_scan_loop(vehicle,
         span=0.6, max_humps=0)
 
     def road_of(p):
-        return jaxhump.HumpRoad(h=p[0], s1=p[1], s2=0.6, A=p[2], corner_width=0.05)
+        return jaxhump.Street.seed(h=p[0], s1=p[1], s2=0.6, A=p[2], corner_width=0.05)
 
     def ys_of(p):
         res = jaxhump.solve(vehicle, road_of(p), 12.0, jnp.zeros(8), 0.0, 0.6, None, opts)

@@ -140,7 +140,7 @@ def test_street_of_one_trapezoid_simulates_like_the_seed_road():
     # The same excitation written two ways: a Street with one Trapezoid and the seed's
     # HumpRoad of one hump without roughness. The trajectories must agree to solver precision.
     trap = Street(humps=(Trapezoid(h=0.02, s1=0.5),), positions=jnp.array([0.0]), t_on=0.3)
-    seed = jaxhump.HumpRoad(h=0.02, s1=0.5, s2=0.5, A=0.0, n_humps=1, t_on=0.3)
+    seed = jaxhump.Street.seed(h=0.02, s1=0.5, s2=0.5, A=0.0, n_humps=1, t_on=0.3)
     a = jaxhump.simulate(_car(), trap, 36.0, 1.5, rtol=1e-10, atol=1e-12)
     b = jaxhump.simulate(_car(), seed, 36.0, 1.5, rtol=1e-10, atol=1e-12)
     np.testing.assert_allclose(a.ys, b.ys, atol=1e-9)

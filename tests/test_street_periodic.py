@@ -104,7 +104,7 @@ def test_refusals_name_the_field(make, text):
 
 
 def test_scan_refuses_a_finite_street_and_points_to_the_periodic_one():
-    with pytest.raises(TypeError, match="Street.periodic builds an endless street"):
+    with pytest.raises(TypeError, match="Street.periodic and Street.seed build streets that do"):
         jaxhump.scan_speeds(jaxhump.Vehicle(), Street.equally_spaced(RoundTop(), 3, 20.0),
                             [20.0], t_end=4.0, progress=False)
 

@@ -23,7 +23,7 @@ from jaxhump.model import vehicles
 from jaxhump.model.suspension import damper_force, stop_energy, stop_force, tyre_contact_force
 
 DATA = Path(__file__).resolve().parent / "data"
-FLAT = jaxhump.HumpRoad(h=0.0, A=0.0)
+FLAT = jaxhump.Street.seed(h=0.0, A=0.0)
 
 
 # ---------------------------------------------------------------- the seed is untouched
@@ -41,11 +41,11 @@ def test_default_vehicle_trajectories_are_pinned_bit_for_bit():
     # roughness sine did too: the RK4 run by 6e-17, the adaptive ones by up to 7.0e-8
     # (5.9e-10 m in x_b).
     ref = np.load(DATA / "seed_trajectories.npz")
-    veh, road = jaxhump.Vehicle(), jaxhump.HumpRoad()
+    veh, road = jaxhump.Vehicle(), jaxhump.Street.seed()
     runs = {
         "exact": jaxhump.simulate(veh, road, 54.0, 1.0, dt_save=0.005),
         "seed_x0": jaxhump.simulate(veh, road, 47.6, 1.0, dt_save=0.005, x0="seed"),
-        "smoothed": jaxhump.simulate(veh, jaxhump.HumpRoad(corner_width=0.02), 54.0, 0.5,
+        "smoothed": jaxhump.simulate(veh, jaxhump.Street.seed(corner_width=0.02), 54.0, 0.5,
                                      dt_save=0.005, smoothing=1e-3),
         "rk4": jaxhump.simulate(veh, road, 54.0, 0.5, dt_save=0.005, dt=1e-3),
     }
@@ -274,7 +274,7 @@ def test_airborne_time_of_a_dropped_car_against_an_event_driven_reference():
 # ---------------------------------------------------------------- gradients
 def test_gradient_wrt_a_damper_coefficient_matches_central_differences():
     suv = vehicles.preset("suv")  # degressive dampers, stops, unilateral tyres
-    road = jaxhump.HumpRoad(h=0.06, s1=2.0, s2=10.0, A=0.0, t_on=0.1, n_humps=1,
+    road = jaxhump.Street.seed(h=0.06, s1=2.0, s2=10.0, A=0.0, t_on=0.1, n_humps=1,
                             corner_width=0.02)
 
     def metric(c):

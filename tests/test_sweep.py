@@ -53,7 +53,7 @@ def test_grid_specs_give_the_stated_values():
     np.testing.assert_allclose(grid.axes["duty"], [0.45, 0.55])  # sorted
     assert grid.shape == (5, 3, 2, 1) and grid.size == 30
     # Axes not given take the road's values; A and sigma become axes only when given.
-    road = jaxhump.HumpRoad.from_width_duty(1.2, 0.4, h=0.03)
+    road = jaxhump.Street.seed_from_width_duty(1.2, 0.4, h=0.03)
     grid = jaxhump.SweepGrid(speed=[50.0], road=road, A=[0.0, 0.001])
     assert grid.names == ("speed", "width", "duty", "height", "A")
     np.testing.assert_allclose([grid.axes[k][0] for k in ("width", "duty", "height")],
@@ -114,7 +114,7 @@ def test_bad_run_arguments_raise_before_anything_compiles(tmp_path):
                               progress=False, **kw)
     with pytest.raises(ValueError, match="corner_width"):
         jaxhump.run_sweep(small_grid(), tmp_path / "s.zarr", settings=SETTINGS, progress=False,
-                          road=jaxhump.HumpRoad(corner_width=0.12), workers=0)
+                          road=jaxhump.Street.seed(corner_width=0.12), workers=0)
     assert not (tmp_path / "s.zarr").exists()
     assert _sweep.trace_count() == traces
 
@@ -152,7 +152,7 @@ def test_stored_metrics_equal_single_runs_of_simulate(reference):
     assert ds["done"].all() and ds["solver_ok"].all()
     ts = np.linspace(SETTINGS.t_transient, SETTINGS.t_end, SETTINGS.n_save)
     for speed, width, height in [(45.0, 0.9, 0.01), (60.0, 1.1, 0.02), (50.0, 1.1, 0.01)]:
-        road = jaxhump.HumpRoad.from_width_duty(width, 0.5, h=height)
+        road = jaxhump.Street.seed_from_width_duty(width, 0.5, h=height)
         res = jaxhump.simulate(jaxhump.Vehicle(), road, speed, SETTINGS.t_end, ts=ts,
                                dt=SETTINGS.dt, max_humps=64)
         point = ds.sel(speed=speed, width=width, duty=0.5, height=height)

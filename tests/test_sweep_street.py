@@ -156,7 +156,7 @@ def test_streets_a_sweep_cannot_follow_are_refused():
         jaxhump.SweepGrid(speed=SPEEDS, road=one, spacing=[10.0, 20.0])
     with pytest.raises(ValueError, match="leave road out"):
         jaxhump.run_sweep(jaxhump.SweepGrid(speed=SPEEDS, road=STREET), "never.zarr",
-                          road=jaxhump.HumpRoad(), workers=0)
+                          road=jaxhump.Street.seed(), workers=0)
 
 
 @pytest.mark.parametrize("extra, words", [

@@ -30,7 +30,7 @@ _PROBE = COMPILER_LOG + textwrap.dedent("""
         return real_chunk(*args)
 
     fixed._chunk = counting
-    ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0, 52.0], t_end=0.6,
+    ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), [50.0, 52.0], t_end=0.6,
                              t_transient=0.2, x0="seed", chunk_size=2,
                              options=jaxhump.SolverOptions(loop="scan", dt=2e-3),
                              classify=False, progress=False)
@@ -76,7 +76,7 @@ def store(tmp_path, monkeypatch):
 
 
 def _field_inputs(smoothing=0.0):
-    args = ModelArgs(vehicle=jaxhump.Vehicle(), road=jaxhump.HumpRoad(),
+    args = ModelArgs(vehicle=jaxhump.Vehicle(), road=jaxhump.Street.seed(),
                      speed=jnp.asarray(12.0), smoothing=smoothing)
     y = np.linspace(-0.01, 0.01, 8)
     return jnp.asarray(0.3), y, args

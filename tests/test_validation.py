@@ -1,6 +1,6 @@
 """Every bad value is refused by name, before anything compiles; every good one works.
 
-Property-based (hypothesis): `Vehicle`s and `HumpRoad`s built from random valid values
+Property-based (hypothesis): `Vehicle`s and seed roads (`Street.seed`) built from random valid values
 construct (and a few simulate a short fixed-step span); built from random invalid values of
 every kind (strings, None, complex numbers, bools, arrays, NaN, infinities, values out of
 range) they raise a `ValueError` that names the field, and no XLA compilation happens on
@@ -37,7 +37,7 @@ from jaxhump.cli.params import params_from_args
 from jaxhump.core.validation import check_int, check_real, check_speeds, to_real
 
 VEH = jaxhump.Vehicle()
-ROAD = jaxhump.HumpRoad(n_humps=3)
+ROAD = jaxhump.Street.seed(n_humps=3)
 
 FAST = settings(max_examples=60, deadline=None, database=None,
                 suppress_health_check=[HealthCheck.too_slow])
@@ -56,6 +56,8 @@ V_REAL = V_POSITIVE + V_NONNEGATIVE + [
 R_POSITIVE = ["s1", "s2", "sigma"]
 R_NONNEGATIVE = ["h", "A"]
 R_REAL = R_POSITIVE + R_NONNEGATIVE + ["t_on"]
+# Upper bounds of the seed road's parameters (a hump of metres is no speed hump), m.
+R_UPPER = {"h": 0.3, "s1": 50.0}
 
 
 def test_the_field_lists_cover_the_seed_parameters():
@@ -116,11 +118,25 @@ def _vehicle_bad(name: str):
     return not_real
 
 
+def _road_valid(name: str):
+    if name in R_UPPER:
+        lo = 0.0 if name in R_NONNEGATIVE else np.finfo(np.float64).tiny
+        return st.floats(min_value=lo, max_value=R_UPPER[name]).flatmap(_real_kinds)
+    return positive if name in R_POSITIVE else nonnegative
+
+
+def _above(name: str):
+    if name not in R_UPPER:
+        return st.nothing()
+    return st.floats(min_value=R_UPPER[name], exclude_min=True, allow_infinity=False,
+                     max_value=1e12).flatmap(_real_kinds)
+
+
 def _road_bad(name: str):
     if name in R_POSITIVE:
-        return st.one_of(not_real, non_positive)
+        return st.one_of(not_real, non_positive, _above(name))
     if name in R_NONNEGATIVE:
-        return st.one_of(not_real, negative)
+        return st.one_of(not_real, negative, _above(name))
     if name == "t_on":
         return not_real
     if name == "n_humps":  # None is valid (an endless zone)
@@ -160,19 +176,22 @@ def test_vehicle_from_random_valid_values(data):
 @FAST
 @given(data=st.data())
 def test_road_from_random_valid_values(data):
-    kw = {n: data.draw(positive, label=n) for n in R_POSITIVE}
-    kw |= {n: data.draw(nonnegative, label=n) for n in R_NONNEGATIVE}
+    kw = {n: data.draw(_road_valid(n), label=n) for n in R_POSITIVE + R_NONNEGATIVE}
     kw["t_on"] = data.draw(finite, label="t_on")
     kw["n_humps"] = data.draw(st.one_of(st.none(), st.integers(1, 10**6),
                                         st.integers(1, 10**6).map(float)), label="n_humps")
     limit = min(float(kw["s1"]) / 4.0, float(kw["s2"]))
     kw["corner_width"] = data.draw(st.floats(0.0, limit), label="corner_width")
     kw["rear_wheel"] = data.draw(st.sampled_from(["lag", "seed"]), label="rear_wheel")
-    road = jaxhump.HumpRoad(**kw)
-    assert type(road.corner_width) is float
+    road = jaxhump.Street.seed(**kw)
+    assert type(road.humps[0].corner_width) is float
+    layout = road.seed_layout()
     for name in R_REAL:
-        assert float(getattr(road, name)) == float(np.asarray(kw[name], dtype=np.float64))
-    assert (road.n_humps is None) == (kw["n_humps"] is None)
+        if name != "s2":  # held as the period s1 + s2: s2 comes back to within rounding
+            assert layout[name] == float(np.asarray(kw[name], dtype=np.float64))
+    assert layout["s2"] == pytest.approx(float(np.asarray(kw["s2"], dtype=np.float64)),
+                                         rel=1e-15, abs=4e-16 * layout["s1"])
+    assert (road.n_periods is None) == (kw["n_humps"] is None)
 
 
 def _around(default: float, lo: float, hi: float):
@@ -198,7 +217,7 @@ def test_random_valid_vehicles_and_roads_simulate(data):
         else:
             kw[name] = data.draw(_around(d, 0.7, 1.4), label=name)
     car = jaxhump.Vehicle(**kw)
-    road = jaxhump.HumpRoad(
+    road = jaxhump.Street.seed(
         h=data.draw(st.floats(0.0, 0.05)), s1=data.draw(st.floats(0.2, 2.0)),
         s2=data.draw(st.floats(0.2, 2.0)), A=data.draw(st.floats(0.0, 0.003)),
         sigma=data.draw(st.floats(1.0, 20.0)), t_on=data.draw(st.floats(0.0, 0.1)),
@@ -229,8 +248,8 @@ def test_road_refuses_every_kind_of_bad_value_by_name(data):
                      label="field")
     bad = data.draw(_road_bad(name), label="value")
     with no_compilation(), pytest.raises(ValueError) as err:
-        jaxhump.HumpRoad(**{name: bad})
-    _assert_names(err, f"HumpRoad.{name}")
+        jaxhump.Street.seed(**{name: bad})
+    _assert_names(err, f"Street.seed {name}")
 
 
 @pytest.mark.parametrize("value", [jnp.asarray(-1.5e308), jnp.asarray(-5e-324),
@@ -241,8 +260,8 @@ def test_a_bad_jax_scalar_is_refused_before_any_compilation(value):
     # CPU conversion would flush the negative subnormal to zero.
     jax.clear_caches()
     with no_compilation(), pytest.raises(ValueError) as err:
-        jaxhump.HumpRoad(h=value)
-    _assert_names(err, "HumpRoad.h")
+        jaxhump.Street.seed(h=value)
+    _assert_names(err, "Street.seed h")
 
 
 @pytest.mark.parametrize("value", [np.complex128(1j), np.bool_(True), np.asarray(1j)])
@@ -250,16 +269,16 @@ def test_a_bad_numpy_scalar_in_a_static_field_is_refused_without_a_warning(value
     with warnings.catch_warnings():
         warnings.simplefilter("error")
         with pytest.raises(ValueError) as err:
-            jaxhump.HumpRoad(corner_width=value)
-    _assert_names(err, "HumpRoad.corner_width")
+            jaxhump.Street.seed(corner_width=value)
+    _assert_names(err, "Street.seed corner_width")
 
 
 @pytest.mark.filterwarnings("ignore:A JAX array is being set as static")
 def test_a_number_in_an_object_array_is_refused_in_a_static_field_as_elsewhere():
     for name in ("corner_width", "h"):
         with pytest.raises(ValueError) as err:
-            jaxhump.HumpRoad(**{name: np.array(0.01, dtype=object)})
-        _assert_names(err, f"HumpRoad.{name}")
+            jaxhump.Street.seed(**{name: np.array(0.01, dtype=object)})
+        _assert_names(err, f"Street.seed {name}")
 
 
 @pytest.mark.parametrize("make, message", [
@@ -277,16 +296,16 @@ def test_a_number_in_an_object_array_is_refused_in_a_static_field_as_elsewhere()
      "see help(jaxhump.Vehicle)"),
     (lambda: jaxhump.Vehicle(n_f1=0.0),
      "Vehicle.n_f1 = 0 is outside the accepted range (0, inf)"),
-    (lambda: jaxhump.HumpRoad(t_on="2 s"),
-     "HumpRoad.t_on = '2 s' is not a real number (accepted: a finite float in s)"),
-    (lambda: jaxhump.HumpRoad(n_humps=True),
-     "HumpRoad.n_humps = True is a bool, not a real number (accepted: a finite whole number "
+    (lambda: jaxhump.Street.seed(t_on="2 s"),
+     "Street.seed t_on = '2 s' is not a real number (accepted: a finite float in s)"),
+    (lambda: jaxhump.Street.seed(n_humps=True),
+     "Street.seed n_humps = True is a bool, not a real number (accepted: a finite whole number "
      ">= 1, or None for an endless zone)"),
-    (lambda: jaxhump.HumpRoad(n_humps=0),
-     "HumpRoad.n_humps = 0 is outside the accepted range [1, inf), or None for an endless zone"),
-    (lambda: jaxhump.HumpRoad(corner_width=None),
-     "HumpRoad.corner_width = None is not a real number (accepted: a finite float >= 0 m)"),
-    (lambda: jaxhump.HumpRoad.from_width_duty([1.0, 2.0], 0.5),
+    (lambda: jaxhump.Street.seed(n_humps=0),
+     "Street.seed n_humps = 0 is outside the accepted range [1, inf), or None for an endless zone"),
+    (lambda: jaxhump.Street.seed(corner_width=None),
+     "Street.seed corner_width = None is not a real number (accepted: a finite float >= 0 m)"),
+    (lambda: jaxhump.Street.seed_from_width_duty([1.0, 2.0], 0.5),
      "width = [1.0, 2.0] is not a scalar (accepted: one number, a finite float > 0 m)"),
     (lambda: jaxhump.presets.rumble_bars(width="wide"),
      "rumble_bars width = 'wide' is not a real number (accepted: a finite float > 0 m)"),
@@ -332,7 +351,7 @@ def test_batches_are_stacked_from_checked_single_vehicles():
 def test_traced_fields_pass_the_constructor():
     # Under vmap (as the sweep builds its roads), jit and grad the values cannot be
     # inspected: the constructor takes them as they are.
-    widths = jax.vmap(lambda s1: dataclasses.replace(ROAD, s1=s1).width)(jnp.array([0.4, 0.6]))
+    widths = jax.vmap(lambda s1: ROAD.with_seed_layout(s1=s1).period_length)(jnp.array([0.4, 0.6]))
     np.testing.assert_allclose(widths, [0.9, 1.1], rtol=0, atol=1e-15)
     m_bf = jax.jit(lambda m: jaxhump.Vehicle(m_b=m).partial_masses[0])(1000.0)
     np.testing.assert_allclose(m_bf, 1000.0 * 1.377 / 2.5, rtol=1e-15)
@@ -394,9 +413,9 @@ def design_problem():
 ])
 def test_every_speed_scan_applies_the_same_rule(design_problem, speeds, words):
     calls = [
-        lambda: jaxhump.scan_speeds(VEH, jaxhump.HumpRoad(), speeds, t_end=1.0,
+        lambda: jaxhump.scan_speeds(VEH, jaxhump.Street.seed(), speeds, t_end=1.0,
                                     t_transient=0.5, progress=False),
-        lambda: jaxhump.comfort_vs_speed(VEH, jaxhump.HumpRoad(), speeds, n_humps=3,
+        lambda: jaxhump.comfort_vs_speed(VEH, jaxhump.Street.seed(), speeds, n_humps=3,
                                          progress=False),
         lambda: jaxhump.vibration_bands(speeds, np.zeros(np.shape(speeds)), 0.5),
         lambda: optimize.scan_metric(design_problem, [2.5, 0.3], speeds, progress=False),
@@ -512,8 +531,13 @@ def _parses_as_float(text: str) -> bool:
        value=st.floats(min_value=0.0, exclude_min=True, max_value=1e9))
 def test_cli_key_value_accepts_valid_numbers(name, value):
     where = "vehicle" if name in V_POSITIVE + V_NONNEGATIVE else "road"
+    value = min(value, R_UPPER.get(name, value)) if where == "road" else value
     car, road = params_from_args(_args(**{where: [f"{name}={value!r}"]}))
-    assert float(getattr(car if where == "vehicle" else road, name)) == value
+    got = getattr(car, name) if where == "vehicle" else road.seed_layout()[name]
+    if name == "s2":
+        assert got == pytest.approx(value, rel=1e-15, abs=4e-16 * road.seed_layout()["s1"])
+    else:
+        assert float(got) == value
 
 
 @FAST
@@ -538,15 +562,15 @@ def test_cli_vehicle_key_value_refuses_by_name(name, text):
 def test_cli_road_n_humps_and_rear_wheel(text):
     value = float(text) if _parses_as_float(text) else None
     if value is not None and math.isfinite(value) and value >= 1 and value.is_integer():
-        assert float(params_from_args(_args(road=[f"n_humps={text}"]))[1].n_humps) == value
+        assert float(params_from_args(_args(road=[f"n_humps={text}"]))[1].n_periods) == value
     else:
         with pytest.raises(ValueError) as err:
             params_from_args(_args(road=[f"n_humps={text}"]))
-        assert re.match(r"(HumpRoad\.n_humps|road parameter n_humps) = ", str(err.value))
+        assert re.match(r"(road n_humps|road parameter n_humps) = ", str(err.value))
     if text in ("lag", "seed"):
         assert params_from_args(_args(road=[f"rear_wheel={text}"]))[1].rear_wheel == text
     else:
-        with pytest.raises(ValueError, match=r"^HumpRoad\.rear_wheel = .* is not one of"):
+        with pytest.raises(ValueError, match=r"^road rear_wheel = .* is not one of"):
             params_from_args(_args(road=[f"rear_wheel={text}"]))
 
 
@@ -556,7 +580,7 @@ def test_cli_road_n_humps_and_rear_wheel(text):
      "[vehicle] m_b = [1000.0, 1200.0] is a list (accepted: a finite number)"),
     ("[vehicle]\nm_b = 'heavy'\n", "[vehicle] m_b = 'heavy' is a string (accepted: a finite number)"),
     ("[vehicle]\nJ = nan\n", "[vehicle] J = nan is not finite (accepted: a finite number)"),
-    ("[road]\nn_humps = 2.5\n", "HumpRoad.n_humps = 2.5 is not a whole number"),
+    ("[road]\nn_humps = 2.5\n", "road n_humps = 2.5 is not a whole number"),
     ("[road]\ncorner_width = true\n",
      "[road] corner_width = True is a boolean (accepted: a finite number)"),
     ("[road]\nrear_wheel = 1\n", "[road] rear_wheel = 1 is an integer (accepted: one of 'lag', 'seed')"),
@@ -573,8 +597,8 @@ def test_toml_parameters_are_refused_by_name(toml, words):
 @pytest.mark.parametrize("extra, words", [
     (["--vehicle", "m_b=-1"], "Vehicle.m_b = -1 kg is outside the accepted range"),
     (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
-    (["--road", "s1=nan"], "HumpRoad.s1 = nan m is outside"),
-    (["--road", "corner_width=0.5"], "HumpRoad.corner_width = 0.5 m is outside"),
+    (["--road", "s1=nan"], "road s1 = nan m is outside"),
+    (["--road", "corner_width=0.5"], "road corner_width = 0.5 m is outside"),
 ])
 def test_cli_reports_one_line_and_exit_2(capsys, extra, words):
     with tempfile.TemporaryDirectory() as tmp:

@@ -70,7 +70,7 @@ def test_comfort_against_speed_takes_any_model():
 
 
 def test_speed_scans_take_any_model_on_every_path():
-    road = jaxhump.HumpRoad(h=0.02, A=0.0)
+    road = jaxhump.Street.seed(h=0.02, A=0.0)
     speeds = [30.0, 40.0]
     adaptive = jaxhump.scan_speeds(CAR, road, speeds, t_end=2.0, rtol=1e-10, atol=1e-12,
                                    progress=False)
@@ -163,5 +163,5 @@ def test_a_seat_off_the_centre_of_a_body_that_does_not_pitch_is_refused_everywhe
 def test_scan_params_names_a_model_it_cannot_rebuild():
     import xarray as xr
 
-    with pytest.raises(ValueError, match="this scan was of a QuarterCar"):
-        jaxhump.scan_params(xr.Dataset(attrs={"vehicle_model": "QuarterCar"}))
+    with pytest.raises(ValueError, match="this scan was of a Tricycle"):
+        jaxhump.scan_params(xr.Dataset(attrs={"vehicle_model": "Tricycle"}))

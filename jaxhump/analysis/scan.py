@@ -41,6 +41,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import json
 import warnings
 from pathlib import Path
 from typing import Literal
@@ -55,7 +56,6 @@ from ..comfort.metrics import SPEED_ATTRS, metric_attrs, settings_attrs
 from ..core.validation import KMH_TO_MS, check_int, check_real, check_speeds, on_host
 from ..model.interface import AbstractVehicleModel
 from ..model.vector_field import ModelArgs, vector_field
-from ..model.vehicle import Vehicle
 from ..numerics.batch import map_chunked, report_failures
 from ..numerics.scan_fixed import (
     FixedProtocol,
@@ -68,7 +68,9 @@ from ..numerics.simulate import check_model, initial_state, solver_options
 from ..numerics.solve import KinkTimes, SolverOptions, solve
 from ..numerics.traces import stored_jit
 from ..road.abstract import AbstractRoad
-from ..road.seed import HumpRoad
+from ..road.seed import SeedRoadFields
+from ..road.spec import road_from_dict
+from ..road.street import Street
 
 __all__ = ["load_scan", "save_scan", "scan_params", "scan_speeds"]
 
@@ -202,29 +204,55 @@ def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_
         )
 
 
-def scan_params(ds) -> tuple[Vehicle, HumpRoad]:
-    """The vehicle and hump road a scan dataset was computed with (from its attributes).
+def _vehicle_models() -> dict:
+    out, todo = {}, [AbstractVehicleModel]
+    while todo:
+        for sub in todo.pop().__subclasses__():
+            out[sub.__name__] = sub
+            todo.append(sub)
+    return out
+
+
+def scan_params(ds) -> tuple[AbstractVehicleModel, AbstractRoad]:
+    """The vehicle and road a scan dataset was computed with (from its attributes).
+
+    The vehicle model by its class name (`vehicle_model`) and fields, the road from its
+    description (`road_spec`); a scan stored before roads were described so is rebuilt from
+    the seed road's fields (`road_h`, `road_s1`, ...).
+
+    Raises:
+        ValueError: a vehicle model jaxhump does not have, or a road it cannot rebuild.
 
     Example:
-        >>> vehicle, road = jaxhump.scan_params(ds)  # doctest: +SKIP
+        >>> ds = jaxhump.scan_speeds(jaxhump.QuarterCar(), jaxhump.Street.seed(), [40.0],
+        ...                          t_end=0.3, dt=2e-3)
+        >>> vehicle, road = jaxhump.scan_params(ds)
+        >>> type(vehicle).__name__, road.seed_layout()["s1"]
+        ('QuarterCar', 0.5)
     """
+    from ..model import quarter_car  # noqa: F401  (every model of jaxhump, known by name)
+
     model = ds.attrs.get("vehicle_model", "Vehicle")
-    if model != "Vehicle":
-        raise ValueError(f"scan_params rebuilds a half-vehicle (jaxhump.Vehicle); this scan was "
-                         f"of a {model}")
+    cls = _vehicle_models().get(model)
+    if cls is None:
+        raise ValueError(f"scan_params: this scan was of a {model}, not a vehicle model of "
+                         f"jaxhump")
+    veh = {f.name: ds.attrs[f"vehicle_{f.name}"] for f in dataclasses.fields(cls)}
+    if "road_spec" in ds.attrs:
+        return cls(**veh), road_from_dict(json.loads(ds.attrs["road_spec"]))
     road_type = ds.attrs.get("road_type", "HumpRoad")
     if road_type != "HumpRoad":
-        raise ValueError(f"scan_params rebuilds a HumpRoad; this scan was of a {road_type}")
-    veh = {f.name: ds.attrs[f"vehicle_{f.name}"] for f in dataclasses.fields(Vehicle)}
+        raise ValueError(f"scan_params: this scan of a {road_type} does not describe its "
+                         f"road (no road_spec attribute)")
     rd = {}
-    for f in dataclasses.fields(HumpRoad):
+    for f in dataclasses.fields(SeedRoadFields):
         value = ds.attrs[f"road_{f.name}"]
         if f.name == "n_humps" and isinstance(value, str):
             value = None
         if f.name == "corner_width":
             value = float(value)
         rd[f.name] = value
-    return Vehicle(**veh), HumpRoad(**rd)
+    return cls(**veh), Street.seed(**rd)
 
 
 def _resolve_x0(vehicle, x0, n_speed):
@@ -250,11 +278,10 @@ def _check_scan_input(vehicle, road, speeds_kmh, t_end, t_transient, n_points,
     (`on_host`: the same bits, no small eager programs on a new process's first call)."""
     check_model(vehicle, road)
     if not road.is_periodic:
-        hint = " (Street.periodic builds an endless street that does)" \
-            if type(road).__name__ == "Street" else ""
         raise TypeError(
             f"scan_speeds needs a periodic road (Poincare points at multiples of its hump "
-            f"period); a {type(road).__name__} does not repeat{hint}"
+            f"period); this {type(road).__name__} does not repeat (Street.periodic and "
+            f"Street.seed build streets that do)"
         )
     speeds = check_speeds("speeds_kmh", speeds_kmh)
     check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
@@ -375,7 +402,7 @@ def scan_speeds(
 
     Example:
         >>> import numpy as np, jaxhump
-        >>> ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.HumpRoad(), [50.0, 60.0],
+        >>> ds = jaxhump.scan_speeds(jaxhump.Vehicle(), jaxhump.Street.seed(), [50.0, 60.0],
         ...                          t_end=0.5, progress=False)
         >>> ds.poincare.sel(state="x_b").shape
         (2, 9)

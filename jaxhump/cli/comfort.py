@@ -138,8 +138,7 @@ def run(args) -> int:
         from ..road.presets import PRESETS
 
         preset = PRESETS[args.layout]()
-        defaults = {k: getattr(preset, k) for k in _LAYOUT_FIELDS}
-        defaults = {k: (None if v is None else float(v)) for k, v in defaults.items()}
+        defaults = {k: preset.seed_layout()[k] for k in _LAYOUT_FIELDS}
         vehicle, road = params_from_args(args, road_defaults=defaults)
         street = road_from_args(args, None)
         n_humps, zone_length = args.n_humps, args.zone_length
@@ -181,8 +180,8 @@ def run(args) -> int:
         ds.to_netcdf(outs.path("comfort_vs_speed.nc"))
         unit = ds[args.metric].attrs["units"]
         title = layout if street is not None else (
-            f"{args.layout} layout, s1 = {float(road.s1):g} m, s2 = {float(road.s2):g} m, "
-            f"h = {float(road.h) * 1e3:g} mm, {n_zone} humps")
+            f"{args.layout} layout, s1 = {ds.attrs['s1_m']:g} m, s2 = {ds.attrs['s2_m']:g} m, "
+            f"h = {ds.attrs['h_m'] * 1e3:g} mm, {n_zone} humps")
         fig = plot_comfort_vs_speed(ds, args.metric, threshold, title=title)
         fig.savefig(outs.path("comfort_vs_speed.png"), dpi=120)
         summary = {

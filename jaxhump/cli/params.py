@@ -40,18 +40,18 @@ def load_params(path, *, street: bool = True) -> dict:
 def params_schema(*, street: bool = True) -> Table:
     """The schema of a `--params` file: `[vehicle]`, `[road]` (and `[street]`) tables.
 
-    `[vehicle]` holds `Vehicle` fields and `[road]` `HumpRoad` fields, as the classes name
+    `[vehicle]` holds `Vehicle` fields and `[road]` the seed road's (`Street.seed`), as they name
     them (numbers; the switches `true` or `false`; `rear_wheel` "lag" or "seed"); the
     classes check their ranges. `[street]` holds the options of a street of standard humps
     (`add_road_arguments`), with `_` for `-` and the profile's fields in `[street.hump]`.
     """
     from ..model.vehicle import Vehicle
-    from ..road.seed import HumpRoad
+    from ..road.seed import SeedRoadFields
 
     keys = (Key("vehicle", fields_table(Vehicle), default={},
                 help="fields of jaxhump.Vehicle, over the --vehicle-preset"),
-            Key("road", fields_table(HumpRoad), default={},
-                help="fields of the seed's road jaxhump.HumpRoad"))
+            Key("road", fields_table(SeedRoadFields), default={},
+                help="parameters of the seed's road jaxhump.Street.seed"))
     if street:
         keys += (Key("street", STREET_TABLE, default={},
                      help="a street of standard humps, as the street options give it"),)
@@ -113,10 +113,10 @@ def params_from_args(args, road_defaults: dict | None = None, tables: dict | Non
     and the KEY=VALUE pairs win over all.
 
     Returns:
-        `(Vehicle, HumpRoad)`.
+        `(Vehicle, Street)`: the vehicle and the seed's road (`Street.seed`).
     """
     from ..model.vehicle import Vehicle
-    from ..road.seed import HumpRoad
+    from ..road.seed import SeedRoadFields, seed_street
 
     vehicle_kw, road_kw = {}, dict(road_defaults or {})
     if getattr(args, "params", None):
@@ -127,16 +127,16 @@ def params_from_args(args, road_defaults: dict | None = None, tables: dict | Non
     vehicle_kw.update((tables or {}).get("vehicle", {}))
     road_kw.update((tables or {}).get("road", {}))
     for where, option, cls, kw in (("vehicle", "--vehicle", Vehicle, vehicle_kw),
-                                   ("road", "--road", HumpRoad, road_kw)):
+                                   ("road", "--road", SeedRoadFields, road_kw)):
         pairs = _parse_pairs(getattr(args, where), option)
         _check_pairs(pairs, cls, where)
         kw.update(pairs)
     name = getattr(args, "vehicle_preset", None)
     if name is None:
-        return Vehicle(**vehicle_kw), HumpRoad(**road_kw)
+        return Vehicle(**vehicle_kw), seed_street("road ", **road_kw)
     from ..model.vehicles import preset
 
-    return preset(name, **vehicle_kw), HumpRoad(**road_kw)
+    return preset(name, **vehicle_kw), seed_street("road ", **road_kw)
 
 
 # -- the road as a street of standard humps: --profile and its options ---------------------

@@ -86,7 +86,7 @@ def seat_acceleration(result: SimulationResult, x_seat=0.0) -> Float[Array, " n"
 
     Example:
         >>> import jaxhump
-        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, 1.0)
+        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(), 54.0, 1.0)
         >>> jaxhump.seat_acceleration(res, 0.3).shape
         (1001,)
     """
@@ -171,14 +171,15 @@ def passage(
 
     Args:
         vehicle: the half-vehicle.
-        road: the road: a `HumpRoad` (its `t_on` and `n_humps` are replaced by the
-            arguments) or any `jaxhump.AbstractRoad` that ends, driven as it is.
+        road: the road: a periodic street such as `Street.seed` (its `t_on` and zone are
+            replaced by the arguments) or any `jaxhump.AbstractRoad` that ends, driven as
+            it is.
         speed_kmh: forward speed, km/h, > 0.
         n_humps: humps in the zone (each a hump and its gap); or
         zone_length: zone length, m, rounded up to whole hump periods. Neither: the road's
             own `n_humps`.
         t_on: time the front wheel enters the zone, s (default 2 s, as the seed, for a
-            `HumpRoad`; for another road, its own).
+            periodic street; for another road, its own).
         t_settle: record kept after the last wheel leaves the zone, s.
         dt_save: sample spacing, s (the metrics' `dt`).
         options: `jaxhump.SolverOptions`, as in `jaxhump.simulate`.
@@ -189,7 +190,7 @@ def passage(
 
     Example:
         >>> import jaxhump
-        >>> p = jaxhump.passage(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, n_humps=10)
+        >>> p = jaxhump.passage(jaxhump.Vehicle(), jaxhump.Street.seed(), 54.0, n_humps=10)
         >>> a = p.result.body_acc
         >>> float(jaxhump.rms(a, where=p.window("passage"))) > 0
         True
@@ -239,7 +240,7 @@ def passage_samples(road: AbstractRoad, vehicle: Vehicle, speeds_ms, dt_save: fl
     Example:
         >>> import jaxhump
         >>> from jaxhump.comfort.comfort import passage_samples
-        >>> road = jaxhump.HumpRoad(t_on=2.0, n_humps=3)
+        >>> road = jaxhump.Street.seed(t_on=2.0, n_humps=3)
         >>> first, n = passage_samples(road, jaxhump.Vehicle(), [10.0, 20.0], 1e-3)
         >>> first.tolist(), n                       # from 1.75 s; the slower passage's length
         ([1750, 1750], 1051)
@@ -325,7 +326,7 @@ def comfort_vs_speed(
 
     Args:
         vehicle: the half-vehicle.
-        road: the road (a `HumpRoad`'s `t_on`, `n_humps` replaced as in `passage`; any
+        road: the road (a periodic street's `t_on` and zone replaced as in `passage`; any
             other `jaxhump.AbstractRoad` that ends, driven as it is).
         speeds_kmh: speeds, km/h, shape (m,), > 0, increasing.
         metric: the primary metric (one of `METRICS`), used by plots and bands; all are
@@ -333,7 +334,7 @@ def comfort_vs_speed(
         window: "passage" (default), "passage+settle" or "record".
         seat: seat position ahead of the centre of mass, m (see `seat_acceleration`).
         n_humps, zone_length: the zone, as in `passage`.
-        t_on: zone entry time, s (default 2 s for a `HumpRoad`).
+        t_on: zone entry time, s (default 2 s for a periodic street).
         t_settle: record kept after the slowest speed leaves the zone, s.
         dt_save: sample spacing, s.
         options: `jaxhump.SolverOptions` (adaptive Dopri8 by default, fixed-step RK4 when
@@ -359,7 +360,7 @@ def comfort_vs_speed(
 
     Example:
         >>> import jaxhump
-        >>> ds = jaxhump.comfort_vs_speed(jaxhump.Vehicle(), jaxhump.HumpRoad(),
+        >>> ds = jaxhump.comfort_vs_speed(jaxhump.Vehicle(), jaxhump.Street.seed(),
         ...                               [40.0, 50.0], n_humps=5, progress=False)
         >>> ds["wk_rms"].shape
         (2,)

@@ -28,7 +28,7 @@ from jaxtyping import Array, Float
 
 from ..core.validation import KMH_TO_MS, check_real
 from ..numerics.simulate import SimulationResult
-from ..road.street import Street
+from ..road.abstract import AbstractRoad
 from .comfort import seat_acceleration
 from .iso2631 import comfort_label, iso2631_weighting, mtvv, vdv
 
@@ -60,7 +60,7 @@ def peak_acceleration(signal, *, where=None) -> Float[Array, "..."]:
     return jnp.max(a, axis=-1)
 
 
-def crossing_windows(street: Street, speed_kmh, wheelbase, *, before: float = 0.5,
+def crossing_windows(street: AbstractRoad, speed_kmh, wheelbase, *, before: float = 0.5,
                      after: float = 1.5) -> Float[Array, "n 2"]:
     """Time windows (s) of each hump's crossing, shape `(n_humps, 2)`: start and end.
 
@@ -84,12 +84,10 @@ def crossing_windows(street: Street, speed_kmh, wheelbase, *, before: float = 0.
     check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
     check_real("before", before, lo=0.0, unit="s")
     check_real("after", after, lo=0.0, unit="s")
-    if not isinstance(street, Street):
-        raise TypeError(f"street must be a jaxhump.Street, got {type(street).__name__}")
+    if not isinstance(street, AbstractRoad):
+        raise TypeError(f"street must be a road (jaxhump.Street), got {type(street).__name__}")
     v = jnp.asarray(speed_kmh, dtype=float) * KMH_TO_MS
-    ext = street.hump_extents()
-    arrive = street.time_at(ext[:, 0], v)
-    leave = street.time_at(ext[:, 1] + wheelbase, v)
+    arrive, leave = street.hump_crossings(v, wheelbase)
     start = arrive - before
     end = leave + after
     start = start.at[1:].set(jnp.maximum(start[1:], leave[:-1]))
@@ -133,7 +131,7 @@ class CrossingMetrics(eqx.Module):
         return out
 
 
-def crossing_metrics(result: SimulationResult, vehicle, street: Street, x_seat=0.0, *,
+def crossing_metrics(result: SimulationResult, vehicle, street: AbstractRoad, x_seat=0.0, *,
                      before: float = 0.5, after: float = 1.5,
                      weighting: str | None = "Wk") -> CrossingMetrics:
     """Peak, VDV, MTVV and comfort label at the seat for every hump of a street.

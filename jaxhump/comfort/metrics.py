@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import dataclasses
 import functools
+import json
 from collections.abc import Callable
 from typing import NamedTuple
 
@@ -24,6 +25,7 @@ from jaxtyping import Array, Float
 
 from .. import __version__
 from ..core.validation import check_real
+from ..road.spec import road_to_dict
 from .iso2631 import crest_factor, iso2631_weighting, mtvv, rms, running_rms, vdv
 
 __all__ = [
@@ -250,6 +252,16 @@ def settings_attrs(vehicle, road) -> dict:
                   for f in dataclasses.fields(vehicle)})
     attrs["road_type"] = type(road).__name__
     for f in dataclasses.fields(road):
-        attrs[f"road_{f.name}"] = _attr_value(getattr(road, f.name))
+        value = _attr_value(getattr(road, f.name))
+        # As JSON text: netCDF reads a one-element array back as a scalar.
+        attrs[f"road_{f.name}"] = json.dumps(value.tolist()) if isinstance(value, np.ndarray) \
+            else value
+    for name, value in road.layout_parameters().items():
+        attrs[f"road_{name}"] = _attr_value(value)
+    # The whole road, parts included, as JSON: what `scan_params` rebuilds it from.
+    try:
+        attrs["road_spec"] = json.dumps(road_to_dict(road), sort_keys=True)
+    except (TypeError, ValueError):  # a road of the user's own, with fields JSON cannot hold
+        pass
     attrs["jaxhump_version"] = __version__
     return attrs

@@ -9,7 +9,7 @@ Values that are JAX tracers (inside `jit`, `vmap` or `grad`) cannot be inspected
 through: they were checked where they entered, or they are the user's responsibility inside
 a transform.
 
-The parameter modules (`Vehicle`, `HumpRoad`) use one converter, `to_real`, and one checker,
+The parameter modules (`Vehicle`, the roads) use one converter, `to_real`, and one checker,
 `check_real(..., scalar=True)`: the converter turns a real scalar into a float64 JAX array and
 hands anything else (a string, None, a bool, a complex number, an array with dimensions) on
 unchanged, so that `__check_init__` refuses it by field name. A module built by its

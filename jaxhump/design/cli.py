@@ -243,7 +243,7 @@ def run(args) -> int:
               f"h = {lay['height_m']:.3f} m; worst legal {ver['worst_legal']:.3f} m/s^2, "
               f"mean just above the limit {ver['above_limit_mean']:.3f} m/s^2, "
               f"bands {ver['bands_kmh']} km/h")
-    print(f"verdict: {s['verdict']}")
+    print(f"verdict: {s['verdict']['summary']}")
     if not args.quiet:
         print(f"wrote {', '.join(str(f) for f in rep.files)}")
     return 0

@@ -39,7 +39,7 @@ def seed_layout(out: str, steps: int) -> int:
         return status
     problem = design.DesignProblem(
         v_min=30.0, v_limit=50.0, width_bounds=(1.5, 4.0), duty_bounds=(0.08, 0.5),
-        initial={"width": 2.5, "duty": 0.25}, road=jaxhump.HumpRoad(h=0.03, A=0.0),
+        initial={"width": 2.5, "duty": 0.25}, road=jaxhump.Street.seed(h=0.03, A=0.0),
         above_weight=1.0, n_speeds=6, n_above=3, n_phases=2,
     )
     t0 = time.perf_counter()
@@ -54,7 +54,7 @@ def seed_layout(out: str, steps: int) -> int:
         print(f"{name:9s}: s = {lay['width_m']:.3f} m, duty = {lay['duty']:.3f}: worst legal "
               f"{ver['worst_legal']:.3f} m/s^2, mean {above_band} km/h "
               f"{ver['above_limit_mean']:.3f} m/s^2, bands {bands} km/h")
-    print(f"verdict: {s['verdict']}")
+    print(f"verdict: {s['verdict']['summary']}")
     print(f"wrote {', '.join(str(f) for f in rep.files)} in {time.perf_counter() - t0:.0f} s")
     return 0
 

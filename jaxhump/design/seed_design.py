@@ -1,9 +1,9 @@
-"""A whole design run: search, verification, figures and `design.json`."""
+"""The seed-layout design's part of the one pipeline (`jaxhump.design.pipeline`): its run
+options, verification, `design.json` entries and figures, and `design`, which runs it."""
 
 from __future__ import annotations
 
 import dataclasses
-import json
 
 import jax
 import jax.numpy as jnp
@@ -12,31 +12,19 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
-from .multistart import SearchResult, search
+from .multistart import SearchResult
+from .pipeline import SCHEMA_VERSION, Design, run_design
 from .seed_objective import Objective
-from .seed_problem import REPORT_KEYS, DesignProblem
+from .seed_problem import DESIGN_FILES, REPORT_KEYS, DesignProblem
 from .seed_verify import Verification, largest_lyapunov, verify
 
 __all__ = ["DesignReport", "design", "objective_map", "DESIGN_FILES", "SCHEMA_VERSION"]
 
-#: The files of a design run, written together into its folder.
-DESIGN_FILES = ("design.json", "history.npz", "metric_vs_speed.png", "search_path.png")
-#: Version of the layout of `design.json`; raised when a key changes meaning or goes.
-SCHEMA_VERSION = 1
 #: Most speeds of one verification scan (a smaller `step_kmh` would take hours).
 MAX_VERIFY_SPEEDS = 20000
 
-
-@dataclasses.dataclass
-class DesignReport:
-    """Everything a design run produced (also written to `out/design.json`)."""
-
-    problem: DesignProblem
-    result: SearchResult
-    before: Verification
-    after: Verification
-    summary: dict
-    files: list
+#: A seed-layout design's result: the pipeline's `Design` (its former name).
+DesignReport = Design
 
 
 def objective_map(obj: Objective, x_fixed, n_width: int = 9, n_duty: int = 7):
@@ -60,7 +48,7 @@ def _layout_json(problem, x) -> dict:
     out = {REPORT_KEYS[k]: v for k, v in lay.items()}
     out["s1_m"] = lay["width"] * lay["duty"]
     out["s2_m"] = lay["width"] * (1.0 - lay["duty"])
-    out.setdefault("height_m", float(problem.road.h))
+    out.setdefault("height_m", problem.road.seed_layout()["h"])
     return out
 
 
@@ -84,6 +72,10 @@ def _merit(problem, grad, ver: Verification, lyap) -> dict:
     }
 
 
+def _units(layout: dict) -> dict:
+    return {k: ("" if k == "duty" else "m") for k in layout}
+
+
 def _problem_json(problem: DesignProblem) -> dict:
     out = {}
     for f in dataclasses.fields(problem):
@@ -92,34 +84,160 @@ def _problem_json(problem: DesignProblem) -> dict:
             value = [{g.name: float(getattr(v, g.name)) for g in dataclasses.fields(v)}
                      for v in value]
         elif f.name == "road":
-            value = {g.name: (None if getattr(value, g.name) is None else
-                              getattr(value, g.name) if isinstance(getattr(value, g.name), str)
-                              else float(getattr(value, g.name)))
-                     for g in dataclasses.fields(value)}
+            value = value.seed_layout()
         elif isinstance(value, tuple):
             value = list(value)
         out[f.name] = value
     return out
 
 
+def _fleet_json(problem: DesignProblem) -> list:
+    """The seed design's one requirement, as the street's fleet lists them: the fleet's
+    mean metric at most the band threshold over the legal speeds."""
+    return [{"vehicle": f"fleet mean ({len(problem.vehicles)} vehicle(s))", "role": "comfort",
+             "metric": problem.metric, "unit": jaxhump.METRICS[problem.metric].units,
+             "threshold": float(problem.band_threshold),
+             "speeds_kmh": [float(problem.v_min), float(problem.v_limit)]}]
+
+
+def _requirement(problem: DesignProblem, before: Verification, after: Verification) -> dict:
+    def worst_at(ver):
+        legal = (ver.speeds_kmh >= problem.v_min) & (ver.speeds_kmh <= problem.v_limit)
+        if not legal.any():
+            return float("nan")
+        return float(ver.speeds_kmh[legal][int(np.argmax(ver.metric[legal]))])
+
+    return {**_fleet_json(problem)[0], "initial": before.worst_legal,
+            "optimised": after.worst_legal, "at_kmh": worst_at(after),
+            "at_kmh_initial": worst_at(before), "met": bool(after.legal_free),
+            "met_initial": bool(before.legal_free)}
+
+
+def check_run(problem: DesignProblem, *, step_kmh, map_size, lyapunov,
+              learning_rate=None) -> dict:
+    """Refuse bad verification and figure settings by name, before any computation."""
+    check_real("step_kmh", step_kmh, lo=0.0, lo_open=True, unit="km/h")
+    top = max(problem.v_limit + 2.0 * problem.above_span, 1.5 * problem.v_limit)
+    n_speeds = (top - 0.5 * problem.v_min) / float(step_kmh)
+    if n_speeds > MAX_VERIFY_SPEEDS:
+        raise ValueError(
+            f"step_kmh = {step_kmh:g} km/h would make each verification scan "
+            f"{n_speeds:.3g} speeds ({0.5 * problem.v_min:g}-{top:g} km/h); the accepted range "
+            f"is step_kmh >= {(top - 0.5 * problem.v_min) / MAX_VERIFY_SPEEDS:.3g} km/h")
+    try:
+        n_width, n_duty = map_size
+    except (TypeError, ValueError):
+        raise ValueError(f"map_size must be a pair (n_width, n_duty), got {map_size!r}") from None
+    check_int("map_size n_width", n_width, 2)
+    check_int("map_size n_duty", n_duty, 2)
+    return {"step_kmh": float(step_kmh), "map_size": (int(n_width), int(n_duty)),
+            "lyapunov": bool(lyapunov), "learning_rate": learning_rate}
+
+
+def check_design_options(problem, *, starts, steps, learning_rate, seed, step_kmh,
+                         map_size) -> None:
+    """Refuse bad search and verification settings by name, before any computation."""
+    if not isinstance(problem, DesignProblem):
+        raise TypeError(f"problem must be a jaxhump.design.DesignProblem, got "
+                        f"{type(problem).__name__}")
+    check_int("starts", starts, 1)
+    check_int("steps", steps, 0)
+    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
+    check_int("seed", seed, 0)
+    check_run(problem, step_kmh=step_kmh, map_size=map_size, lyapunov=True)
+
+
+def verify_pair(problem: DesignProblem, x0, x1, run: dict, progress: bool):
+    before = verify(problem, x0, step_kmh=run["step_kmh"], progress=progress,
+                    desc="verify initial layout")
+    after = verify(problem, x1, step_kmh=run["step_kmh"], progress=progress,
+                   desc="verify optimised layout")
+    return before, after
+
+
+def summarise(problem: DesignProblem, result: SearchResult, obj: Objective, before, after,
+              run: dict) -> dict:
+    """The seed design's `design.json` entries: the pipeline's schema (its one requirement:
+    the fleet's mean metric at most `band_threshold` over the legal speeds, met when no band
+    of bad vibration reaches into them) and `units`, each design's figures of merit
+    (`objective`, `comfort_legal`, `discomfort_above_limit`, the gradient and its
+    reliability: noise ratio over phases, largest Lyapunov exponent at each objective
+    speed, NaN with `lyapunov` off; its `verification` bands) and
+    `legal_range_free_after`."""
+    x0, x1 = result.initial_x, result.best_x
+    speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
+
+    def lyap(x):
+        return largest_lyapunov(problem, x, speeds) if run["lyapunov"] else None
+
+    lay0, lay1 = _layout_json(problem, x0), _layout_json(problem, x1)
+    problem_json = _problem_json(problem)
+    problem_json.update(
+        street={"kind": "seed trapezoids", "road": problem.road.seed_layout()},
+        target_kmh=float(problem.v_limit), fleet=_fleet_json(problem))
+    return {
+        "units": {"*_m": "m", "*_kmh": "km/h", "objective, comfort_legal, discomfort_above_limit,"
+                  " worst_legal, above_limit_mean": "m/s^2 (metric's unit)",
+                  "largest_lyapunov_per_speed": "1/s"},
+        "initial": dict(layout=lay0, units=_units(lay0),
+                        **_merit(problem, obj.gradient(x0), before, lyap(x0))),
+        "optimised": dict(layout=lay1, units=_units(lay1),
+                          **_merit(problem, obj.gradient(x1), after, lyap(x1))),
+        "requirements": [_requirement(problem, before, after)],
+        "search": {"starts": int(result.history["x"].shape[1]),
+                   "steps": int(result.history["x"].shape[0] - 1),
+                   "wall_s": float(result.wall_s), "converged": bool(result.converged),
+                   "learning_rate": run["learning_rate"], "best_start": result.best_start,
+                   "best_step": result.best_step, "interrupted": result.interrupted,
+                   "rejected_steps": int((~result.history["accepted"]).sum())},
+        "legal_range_free_after": bool(after.legal_free),
+        "verdict": {"all_met": bool(after.legal_free),
+                    "all_met_initial": bool(before.legal_free),
+                    "summary": after.summary(problem)},
+        "verification": {
+            "speeds_kmh": [float(v) for v in after.speeds_kmh],
+            "model": f"exact (no smoothing), adaptive Dopri8 rtol 1e-8, the seed's periodic "
+                     f"road from rest over {problem.window[0]:g}-{problem.window[1]:g} s, "
+                     f"{problem.n_phases} phase(s), mean over {len(problem.vehicles)} "
+                     f"vehicle(s)",
+            "metrics": {"fleet mean": {problem.metric: {
+                "initial": [float(v) for v in before.metric],
+                "optimised": [float(v) for v in after.metric]}}}},
+        "problem": problem_json,
+    }
+
+
+def draw(problem: DesignProblem, result: SearchResult, obj: Objective, before, after,
+         run: dict, summary: dict, path) -> dict:
+    """The seed design's figures: the metric against speed and the search path over a map
+    of the objective."""
+    from .plots import plot_metric_vs_speed, plot_search_path
+
+    x0, x1 = result.initial_x, result.best_x
+    W, D, J = objective_map(obj, x1, *run["map_size"])
+    figures = {}
+    for fig, name in ((plot_metric_vs_speed(problem, before, after, x0, x1), "metric_vs_speed"),
+                      (plot_search_path(problem, result, W, D, J), "search_path")):
+        figures[name] = path(f"{name}.png")
+        fig.savefig(figures[name], dpi=120)
+    return figures
+
+
 def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
            learning_rate: float = 0.15, seed: int = 0, screen: int = 0, step_kmh: float = 0.5,
            map_size: tuple[int, int] = (9, 7), lyapunov: bool = True,
-           progress: bool = True, out_option: str = "out_dir") -> DesignReport:
-    """Search, verify, plot and report one design problem into `out_dir`.
+           progress: bool = True, out_option: str = "out_dir") -> Design:
+    """Search, verify, plot and report one seed-layout problem into `out_dir` (`run_design`).
 
-    Writes `design.json` (initial and optimised layout with keys `width_m`, `duty`, ...,
-    their figures of merit, gradient reliability (noise ratio over phases, largest
-    Lyapunov exponent at each objective speed), the verification bands and a plain
-    verdict on the legal range), `history.npz` (every step of every start),
-    `metric_vs_speed.png` and `search_path.png`. `lyapunov=False` skips the Lyapunov
-    exponents (reported as NaN).
+    Writes `design.json` (the pipeline's schema with the seed's entries, see `summarise`:
+    initial and optimised layout with keys `width_m`, `duty`, ..., their figures of merit,
+    gradient reliability, the verification bands and a plain verdict on the legal range),
+    `history.npz` (every step of every start), `metric_vs_speed.png`, `search_path.png` and
+    `report.html`. `lyapunov=False` skips the Lyapunov exponents (reported as NaN).
 
     Every setting and the folder are checked before the search (`ValueError` naming the
-    setting, or the folder and what is in the way). The files are written into a staging
-    folder inside `out_dir` and moved into place together once all exist, replacing the
-    files of an earlier design there (never files jaxhump did not write): the folder never
-    mixes two runs, and a run that fails leaves it as it was.
+    setting, or the folder and what is in the way); the files appear together once all
+    exist (`jaxhump.OutputSet`).
 
     Args:
         problem: the design problem.
@@ -144,83 +262,10 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
     check_design_options(problem, starts=starts, steps=steps, learning_rate=learning_rate,
                          seed=seed, step_kmh=step_kmh, map_size=map_size)
     check_int("screen", screen, 0)
-    outs = jaxhump.OutputSet(out_dir, DESIGN_FILES, kind="optimize",
-                             option=out_option)
-    with outs:
-        report = _design(problem, outs, starts=starts, steps=steps, learning_rate=learning_rate,
-                         seed=seed, screen=screen, step_kmh=step_kmh, map_size=map_size,
-                         lyapunov=lyapunov, progress=progress)
-    report.files = list(outs.files)
-    return report
-
-
-def check_design_options(problem, *, starts, steps, learning_rate, seed, step_kmh,
-                         map_size) -> None:
-    """Refuse bad search and verification settings by name, before any computation."""
-    if not isinstance(problem, DesignProblem):
-        raise TypeError(f"problem must be a jaxhump.design.DesignProblem, got "
-                        f"{type(problem).__name__}")
-    check_int("starts", starts, 1)
-    check_int("steps", steps, 0)
-    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
-    check_int("seed", seed, 0)
-    check_real("step_kmh", step_kmh, lo=0.0, lo_open=True, unit="km/h")
-    top = max(problem.v_limit + 2.0 * problem.above_span, 1.5 * problem.v_limit)
-    n_speeds = (top - 0.5 * problem.v_min) / float(step_kmh)
-    if n_speeds > MAX_VERIFY_SPEEDS:
-        raise ValueError(
-            f"step_kmh = {step_kmh:g} km/h would make each verification scan "
-            f"{n_speeds:.3g} speeds ({0.5 * problem.v_min:g}-{top:g} km/h); the accepted range "
-            f"is step_kmh >= {(top - 0.5 * problem.v_min) / MAX_VERIFY_SPEEDS:.3g} km/h")
-    try:
-        n_width, n_duty = map_size
-    except (TypeError, ValueError):
-        raise ValueError(f"map_size must be a pair (n_width, n_duty), got {map_size!r}") from None
-    check_int("map_size n_width", n_width, 2)
-    check_int("map_size n_duty", n_duty, 2)
-
-
-def _design(problem, outs, *, starts, steps, learning_rate, seed, screen, step_kmh, map_size,
-            lyapunov, progress) -> DesignReport:
-    """The run of `design`, writing through `outs` (a checked `jaxhump.OutputSet`)."""
-    from .plots import plot_metric_vs_speed, plot_search_path
-
-    obj = Objective(problem)
-    result = search(problem, starts=starts, steps=steps, learning_rate=learning_rate,
-                    seed=seed, screen=screen, objective=obj, progress=progress)
-    np.savez(outs.path("history.npz"), **result.history, names=np.array(problem.names))
-    x0, x1 = result.initial_x, result.best_x
-    before = verify(problem, x0, step_kmh=step_kmh, progress=progress,
-                    desc="verify initial layout")
-    after = verify(problem, x1, step_kmh=step_kmh, progress=progress,
-                   desc="verify optimised layout")
-    W, D, J = objective_map(obj, x1, *map_size)
-    speeds = np.concatenate([problem.legal_speeds, problem.above_speeds])
-
-    def lyap(x):
-        return largest_lyapunov(problem, x, speeds) if lyapunov else None
-
-    summary = {
-        "schema_version": SCHEMA_VERSION,
-        "jaxhump_version": jaxhump.__version__,
-        "units": {"*_m": "m", "*_kmh": "km/h", "objective, comfort_legal, discomfort_above_limit,"
-                  " worst_legal, above_limit_mean": "m/s^2 (metric's unit)",
-                  "largest_lyapunov_per_speed": "1/s"},
-        "initial": dict(layout=_layout_json(problem, x0),
-                     **_merit(problem, obj.gradient(x0), before, lyap(x0))),
-        "optimised": dict(layout=_layout_json(problem, x1),
-                       **_merit(problem, obj.gradient(x1), after, lyap(x1))),
-        "search": {"starts": int(result.history["x"].shape[1]), "steps": int(steps),
-                    "learning_rate": learning_rate, "best_start": result.best_start,
-                    "best_step": result.best_step, "interrupted": result.interrupted,
-                    "rejected_steps": int((~result.history["accepted"]).sum())},
-        "legal_range_free_after": bool(after.legal_free),
-        "verdict": after.summary(problem),
-        "problem": _problem_json(problem),
-    }
-    outs.path("design.json").write_text(json.dumps(summary, indent=2))
-    for fig, name in ((plot_metric_vs_speed(problem, before, after, x0, x1), "metric_vs_speed"),
-                      (plot_search_path(problem, result, W, D, J), "search_path")):
-        fig.savefig(outs.path(f"{name}.png"), dpi=120)
-    return DesignReport(problem=problem, result=result, before=before, after=after,
-                        summary=summary, files=[])
+    return run_design(
+        problem, out_dir,
+        search_options={"starts": starts, "steps": steps, "learning_rate": learning_rate,
+                        "seed": seed, "screen": screen},
+        run_options={"step_kmh": step_kmh, "map_size": map_size, "lyapunov": lyapunov,
+                     "learning_rate": learning_rate},
+        progress=progress, out_option=out_option)

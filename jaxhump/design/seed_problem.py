@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 from collections.abc import Sequence
+from typing import ClassVar
 
 import jax
 import jax.numpy as jnp
@@ -18,7 +19,13 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
-__all__ = ["VARIABLES", "DesignProblem", "from_box", "to_box"]
+from .pipeline import AbstractDesignProblem
+
+__all__ = ["DESIGN_FILES", "VARIABLES", "DesignProblem", "from_box", "to_box"]
+
+#: The files of a seed-layout design, written together into its folder.
+DESIGN_FILES = ("design.json", "history.npz", "metric_vs_speed.png", "search_path.png",
+                "report.html")
 
 #: Design variables and their units: the hump period length `s = s1 + s2` (m), the duty
 #: ratio `delta = s1 / s` and the hump height `h` (m).
@@ -53,7 +60,7 @@ def _check_bounds(name: str, bounds, lo: float, hi: float, unit: str, *, open_: 
 # eq=False: problems compare (and hash) by identity, so compiled functions can be cached
 # per problem.
 @dataclasses.dataclass(frozen=True, eq=False)
-class DesignProblem:
+class DesignProblem(AbstractDesignProblem):
     """A hump layout to design for comfort inside the legal speeds.
 
     The objective (see `jaxhump.design.Objective`) is, for the design `x` (width, duty and
@@ -91,7 +98,7 @@ class DesignProblem:
         corner_width: rounding of the trapezoid's corners in the objective, m; None (default)
             follows the layout: 0.03 m, or the narrowest ramp `s1/4` or gap `s2` that the
             bounds allow when that is smaller (a rounding wider than a ramp or a gap would
-            overlap itself). `HumpRoad.corner_width` is a static option, so the rounding is
+            overlap itself). The corner rounding is a static option, so the rounding is
             fixed per problem, by its bounds, not per iterate.
         band_threshold: level above which the metric counts as "bad vibration", m/s^2.
         gradient: "forward" (default: forward mode through the solve, one tangent per
@@ -110,8 +117,8 @@ class DesignProblem:
     initial: dict | None = None
     vehicles: Sequence[jaxhump.Vehicle] = dataclasses.field(
         default_factory=lambda: (jaxhump.Vehicle(),))
-    road: jaxhump.HumpRoad = dataclasses.field(
-        default_factory=lambda: jaxhump.HumpRoad(h=0.03, A=0.0))
+    road: jaxhump.Street = dataclasses.field(
+        default_factory=lambda: jaxhump.Street.seed(h=0.03, A=0.0))
     metric: str = "rms_body_acc"
     aggregate: str = "softmax"
     softmax_scale: float = 0.02
@@ -179,8 +186,9 @@ class DesignProblem:
         if not vehicles or not all(isinstance(v, jaxhump.Vehicle) for v in vehicles):
             raise TypeError("vehicles must be a non-empty sequence of jaxhump.Vehicle")
         object.__setattr__(self, "vehicles", vehicles)
-        if not isinstance(self.road, jaxhump.HumpRoad):
-            raise TypeError(f"road must be a jaxhump.HumpRoad, got {type(self.road).__name__}")
+        if not (isinstance(self.road, jaxhump.Street) and self.road.seed_layout() is not None):
+            raise TypeError(f"road must be the seed's road (jaxhump.Street.seed), got "
+                            f"{type(self.road).__name__}")
         # The objective rounds corners over corner_width; it must fit in the narrowest hump
         # and gap the bounds allow, or the rounded trapezoid would overlap itself.
         narrowest = min(w[0] * d[0] / 4.0, w[0] * (1.0 - d[1]))
@@ -217,7 +225,7 @@ class DesignProblem:
         """The middle of the box, with the road's own height when it lies inside."""
         mid = {k: 0.5 * (lo + hi) for k, (lo, hi) in self.bounds.items()}
         if self.height_bounds is not None:
-            h = float(self.road.h)
+            h = self.road.seed_layout()["h"]
             if self.height_bounds[0] <= h <= self.height_bounds[1]:
                 mid["height"] = h
         return mid
@@ -285,7 +293,42 @@ class DesignProblem:
                                             wheelbase, 0.0, t_end),
         )
 
-    def road_for(self, x, t_on=None, *, exact: bool = False) -> jaxhump.HumpRoad:
+    # -- the pipeline's run (`jaxhump.design.pipeline`) -------------------------------------
+    kind: ClassVar[str] = "seed_layout"
+    files: ClassVar[tuple[str, ...]] = DESIGN_FILES
+    output_kind: ClassVar[str] = "optimize"
+
+    @property
+    def units(self) -> dict:
+        """Unit of each design variable."""
+        return {k: VARIABLES[k] for k in self.names}
+
+    def check_run(self, **options) -> dict:
+        from .seed_design import check_run
+
+        return check_run(self, **options)
+
+    def objective(self):
+        from .seed_objective import Objective
+
+        return Objective(self)
+
+    def verify_pair(self, x0, x1, run, *, progress):
+        from .seed_design import verify_pair
+
+        return verify_pair(self, x0, x1, run, progress)
+
+    def summarise(self, result, objective, before, after, run) -> dict:
+        from .seed_design import summarise
+
+        return summarise(self, result, objective, before, after, run)
+
+    def draw(self, result, objective, before, after, run, summary, path) -> dict:
+        from .seed_design import draw
+
+        return draw(self, result, objective, before, after, run, summary, path)
+
+    def road_for(self, x, t_on=None, *, exact: bool = False) -> jaxhump.Street:
         """The road of design vector `x` (traceable): the template with the layout applied.
 
         Args:
@@ -294,11 +337,12 @@ class DesignProblem:
             exact: the seed's exact trapezoid (sharp corners) instead of the rounded one.
         """
         width, duty = x[0], x[1]
-        h = x[2] if self.height_bounds is not None else self.road.h
-        return dataclasses.replace(
-            self.road, h=h, s1=duty * width, s2=(1.0 - duty) * width,
-            t_on=self.t_on if t_on is None else t_on, n_humps=None,
-            corner_width=0.0 if exact else float(self.corner_width),
+        h = x[2] if self.height_bounds is not None else self.road.humps[0].h
+        return jaxhump.Street.seed(
+            h=h, s1=duty * width, s2=(1.0 - duty) * width, A=self.road.roughness.A,
+            sigma=self.road.roughness.sigma, t_on=self.t_on if t_on is None else t_on,
+            n_humps=None, corner_width=0.0 if exact else float(self.corner_width),
+            rear_wheel=self.road.rear_wheel,
         )
 
 

@@ -24,6 +24,7 @@ import dataclasses
 import math
 import numbers
 from collections.abc import Sequence
+from typing import ClassVar
 
 import jax.numpy as jnp
 import numpy as np
@@ -31,8 +32,14 @@ import numpy as np
 import jaxhump
 from jaxhump import check_int, check_real
 
-__all__ = ["PROFILE_KINDS", "ROLES", "STREET_METRICS", "Requirement", "StreetProblem",
-           "default_fleet", "fleet_for", "iso_threshold"]
+from .pipeline import AbstractDesignProblem
+
+__all__ = ["PROFILE_KINDS", "ROLES", "STREET_FILES", "STREET_METRICS", "Requirement",
+           "StreetProblem", "default_fleet", "fleet_for", "iso_threshold"]
+
+#: The files of a street design, written together into its folder.
+STREET_FILES = ("design.json", "history.npz", "metric_vs_speed.png", "profile.png",
+                "search_history.png", "report.html")
 
 #: Standard gravity, m/s^2 (peak accelerations in g).
 G = jaxhump.STANDARD_GRAVITY
@@ -293,7 +300,7 @@ def describe_enveloping(enveloping) -> str | None:
 # eq=False: problems compare (and hash) by identity, so compiled functions are cached per
 # problem.
 @dataclasses.dataclass(frozen=True, eq=False)
-class StreetProblem:
+class StreetProblem(AbstractDesignProblem):
     """Humps of one standard profile along a street, designed for a fleet.
 
     The design vector holds the profile's variables (see `PROFILE_KINDS`) and the spacing
@@ -579,8 +586,46 @@ class StreetProblem:
         dist = self.approach + longest + reach + wheelbase
         return dist / (speed_kmh / 3.6) + self.settle
 
+    # -- the pipeline's run (`jaxhump.design.pipeline`) -------------------------------------
+    kind: ClassVar[str] = "street"
+    files: ClassVar[tuple[str, ...]] = STREET_FILES
+    output_kind: ClassVar[str] = "optimize street"
+
+    def road_for(self, x, n_humps: int = 1, *, enveloping=True) -> jaxhump.Street:
+        """`street`: the road of design vector `x`."""
+        return self.street(x, n_humps, enveloping=enveloping)
+
+    def check_run(self, *, step_kmh: float = 1.0) -> dict:
+        from .street_design import check_run
+
+        return check_run(self, step_kmh)
+
+    def objective(self):
+        from .street_objective import StreetObjective
+
+        return StreetObjective(self)
+
+    def verify_pair(self, x0, x1, run, *, progress):
+        from .street_design import verify_pair
+
+        return verify_pair(self, x0, x1, run, progress)
+
+    def summarise(self, result, objective, before, after, run) -> dict:
+        from .street_design import summarise
+
+        return summarise(self, result, objective, before, after, run)
+
+    def draw(self, result, objective, before, after, run, summary, path) -> dict:
+        from .street_design import draw
+
+        return draw(self, result, objective, before, after, run, summary, path)
+
+    def history_arrays(self, objective) -> dict:
+        return {"names": np.array(self.names),
+                "constraint_names": np.array(objective.constraint_names)}
+
     def to_json(self) -> dict:
-        """The `problem` entry of `design.json` (see `StreetDesign`)."""
+        """The `problem` entry of `design.json` (see `street_design.STREET_SUMMARY_DOC`)."""
         street = {"profile": self.profile, "n_humps": int(self.n_humps),
                   "spacing_m": self.initial["spacing"],
                   "params": {k: v for k, v in self.initial.items() if k != "spacing"},

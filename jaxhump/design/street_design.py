@@ -1,33 +1,22 @@
-"""A whole street design: search, exact verification of both designs, figures, report."""
+"""The street design's part of the one pipeline (`jaxhump.design.pipeline`): its run options,
+verification, `design.json` entries and figures, and `design_street`, which runs it."""
 
 from __future__ import annotations
 
-import dataclasses
-import json
-import time
+from jaxhump import check_real
 
-import numpy as np
-
-import jaxhump
-from jaxhump import check_int, check_real
-
-from .multistart import SearchResult, search
-from .street import StreetProblem, describe_enveloping
-from .street_objective import StreetObjective
-from .street_verify import StreetVerification, record_length, verification_speeds, verify_street
+from .multistart import SearchResult
+from .pipeline import Design, run_design
+from .street import STREET_FILES, StreetProblem, describe_enveloping
+from .street_verify import record_length, verification_speeds, verify_street
 
 __all__ = ["STREET_FILES", "StreetDesign", "design_street"]
 
-#: The files of a street design, written together into its folder.
-STREET_FILES = ("design.json", "history.npz", "metric_vs_speed.png", "profile.png",
-                "search_history.png", "report.html")
+#: A street design's result: the pipeline's `Design` (its former name).
+StreetDesign = Design
 
-
-@dataclasses.dataclass
-class StreetDesign:
-    """Everything a street design produced; `summary` is what `design.json` holds.
-
-    `summary` (the `design.json` schema; keys may be added, none removed or renamed):
+STREET_SUMMARY_DOC = """The street design's `design.json` (keys may be added, none removed or
+renamed):
 
     ```
     {"problem": {"street": {"profile", "n_humps", "spacing_m", "params", ...},
@@ -61,14 +50,7 @@ class StreetDesign:
     values over the requirement's speeds (largest for comfort and pass, smallest for
     deterrent) at `at_kmh`; `objective_*` the objective's smoothed normalised constraint
     `c` (<= 0 is met) at the same designs.
-    """
-
-    problem: StreetProblem
-    result: SearchResult
-    before: StreetVerification
-    after: StreetVerification
-    summary: dict
-    files: list
+"""
 
 
 def _requirements(problem, before, after, c0, c1, lam) -> list:
@@ -135,88 +117,34 @@ def _verdict(problem, rows, street_rows) -> str:
     return (f"{n - len(unmet)} of {n} requirements are met; NOT met: " + "; ".join(unmet))
 
 
-def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: int = 8,
-                  learning_rate: float = 0.1, starts: int = 8, screen: int = 48, seed: int = 0,
-                  step_kmh: float = 1.0, progress: bool = True,
-                  out_option: str = "out_dir") -> StreetDesign:
-    """Search, verify, plot and report a street design into `out_dir`.
-
-    Writes `design.json` (see `StreetDesign` for its schema), `history.npz` (every search
-    step of every start, `SearchResult.history`), `metric_vs_speed.png` (each vehicle's
-    metric against speed, initial and optimised, thresholds and target marked),
-    `profile.png` (both humps to scale),
-    `search_history.png` and `report.html` (one self-contained page), all together once all
-    exist (`jaxhump.OutputSet`).
-
-    Args:
-        problem: the street problem.
-        out_dir: the output folder (created with its parents).
-        steps, inner, learning_rate: the search (see `jaxhump.design.search`).
-        starts, screen, seed: the global search: `screen` designs over the whole box are
-            evaluated first and the `starts` local searches begin at the initial design
-            and the best of them (`starts=1, screen=0` is a local search from the initial
-            design alone).
-        step_kmh: speed spacing of the verification scans, km/h.
-        progress: show progress bars (on a terminal).
-        out_option: how errors name the output folder (the command line's `--out`).
-
-    Returns:
-        `StreetDesign`.
-
-    Example:
-        >>> import tempfile
-        >>> from jaxhump import design
-        >>> p = design.StreetProblem("round-top", 30.0, design=("spacing",))
-        >>> rep = design.design_street(p, tempfile.mkdtemp(), steps=1, inner=1,
-        ...                              step_kmh=10.0, progress=False)  # doctest: +SKIP
-        >>> rep.summary["verdict"]["all_met"] in (True, False)           # doctest: +SKIP
-        True
-    """
-    if not isinstance(problem, StreetProblem):
-        raise TypeError(f"problem must be a jaxhump.design.StreetProblem, got "
-                        f"{type(problem).__name__}")
-    check_int("steps", steps, 0)
-    check_int("inner", inner, 1)
-    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
-    check_int("starts", starts, 1)
-    check_int("screen", screen, 0)
-    check_int("seed", seed, 0)
+def check_run(problem: StreetProblem, step_kmh: float) -> dict:
+    """The verification's speeds for `step_kmh` (km/h), refused by name when too many."""
     speeds = verification_speeds(problem, step_kmh)
     if speeds.size > 2000:
         raise ValueError(f"step_kmh = {step_kmh:g} km/h gives {speeds.size} verification "
                          f"speeds; the accepted range is step_kmh >= "
                          f"{(speeds[-1] - speeds[0]) / 2000:.3g} km/h")
-    outs = jaxhump.OutputSet(out_dir, STREET_FILES, kind="optimize street",
-                             option=out_option)
-    with outs:
-        rep = _design(problem, outs, speeds, steps=steps, inner=inner,
-                      learning_rate=learning_rate, starts=starts, screen=screen, seed=seed,
-                      progress=progress)
-    rep.files = list(outs.files)
-    return rep
+    return {"speeds": speeds}
 
 
-def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, screen, seed,
-            progress) -> StreetDesign:
-    from .plots import plot_fleet_metric, plot_profile_to_scale
-    from .report import write_report
-    from .street_plots import plot_street_history
-
-    obj = StreetObjective(problem)
-    result = search(problem, steps=steps, inner=inner, learning_rate=learning_rate,
-                    starts=starts, screen=screen, seed=seed, objective=obj, progress=progress)
-    h = result.path  # the best start's history
-    first = {key: value[0, 0] for key, value in result.history.items()}  # the initial design
-    np.savez(outs.path("history.npz"), **result.history, names=np.array(problem.names),
-             constraint_names=np.array(obj.constraint_names))
-    x0, x1 = result.initial_x, result.best_x
-    t0 = time.perf_counter()
+def verify_pair(problem: StreetProblem, x0, x1, run: dict, progress: bool):
+    """Both designs verified over one record length (the longer of the two crossings)."""
+    speeds = run["speeds"]
     record = record_length(problem, [x0, x1], float(speeds.min()))
     before = verify_street(problem, x0, speeds_kmh=speeds, record_s=record,
                            progress=progress, desc="verify initial")
     after = verify_street(problem, x1, speeds_kmh=speeds, record_s=record,
                           progress=progress, desc="verify optimised")
-    wall_verify = time.perf_counter() - t0
+    return before, after
+
+
+def summarise(problem: StreetProblem, result: SearchResult, obj, before, after,
+              run: dict) -> dict:
+    """The street design's `design.json` entries (`STREET_SUMMARY_DOC`)."""
+    speeds = run["speeds"]
+    h = result.path  # the best start's history
+    first = {key: value[0, 0] for key, value in result.history.items()}  # the initial design
+    x0, x1 = result.initial_x, result.best_x
     c0, c1 = first["constraints"], h["constraints"][result.best_step]
     lam = h["multipliers"][-1]
     rows = _requirements(problem, before, after, c0, c1, lam)
@@ -228,7 +156,7 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, scree
     evidence, looked = _evidence(result, obj.constraint_names)
     units = problem.units
     term_names = [f"{r.vehicle} {r.role}" for r in problem.fleet] + ["humps per 100 m"]
-    summary = {
+    return {
         "problem": problem.to_json(),
         "initial": {"layout": problem.layout(x0), "units": units},
         "optimised": {"layout": problem.layout(x1), "units": units},
@@ -250,9 +178,9 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, scree
                    "method": "augmented Lagrangian (PHR) around optax Adam, forward-mode "
                              "gradients through fixed-step RK4"
                              + (", from the starts of a Latin-hypercube screen of the box"
-                                if screen else "")},
+                                if result.screen is not None else "")},
         "verification": {
-            "speeds_kmh": [float(v) for v in speeds], "wall_s": float(wall_verify),
+            "speeds_kmh": [float(v) for v in speeds],
             "model": f"exact (no smoothing), adaptive Dopri8 rtol 1e-8, "
                      f"{problem.verify_humps} hump(s) at the design spacing, enveloping "
                      f"{describe_enveloping(problem.enveloping)}",
@@ -260,9 +188,17 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, scree
                                    "optimised": [float(v) for v in after.metrics[name][m]]}
                                for m in before.metrics[name]}
                         for name in problem.vehicle_names}},
-        "jaxhump_version": jaxhump.__version__,
     }
-    outs.path("design.json").write_text(json.dumps(summary, indent=2))
+
+
+def draw(problem: StreetProblem, result: SearchResult, obj, before, after, run: dict,
+         summary: dict, path) -> dict:
+    """The street design's figures: each vehicle's metric against speed, the profile to
+    scale and the search's history."""
+    from .plots import plot_fleet_metric, plot_profile_to_scale
+    from .street_plots import plot_street_history
+
+    speeds = run["speeds"]
     curves = {}
     for req in problem.fleet:
         # One curve per vehicle, in the metric of its first requirement (a requirement in
@@ -273,14 +209,62 @@ def _design(problem, outs, speeds, *, steps, inner, learning_rate, starts, scree
                                "initial": before.metrics[req.vehicle][req.metric],
                                "optimised": after.metrics[req.vehicle][req.metric],
                                "metric": req.metric, "unit": req.unit}
-    figures = {"metric_vs_speed": outs.path("metric_vs_speed.png"),
-               "profile": outs.path("profile.png"),
-               "search_history": outs.path("search_history.png")}
-    plot_fleet_metric(curves, rows, float(problem.target_kmh), figures["metric_vs_speed"])
+    figures = {"metric_vs_speed": path("metric_vs_speed.png"),
+               "profile": path("profile.png"),
+               "search_history": path("search_history.png")}
+    plot_fleet_metric(curves, summary["requirements"], float(problem.target_kmh),
+                      figures["metric_vs_speed"])
+    x0, x1 = result.initial_x, result.best_x
     plot_profile_to_scale({"initial": problem.profile_samples(x0),
                            "optimised": problem.profile_samples(x1)}, figures["profile"])
     plot_street_history(result, obj.constraint_names).savefig(figures["search_history"],
                                                                dpi=110)
-    write_report(outs.path("report.html"), summary, figures)
-    return StreetDesign(problem=problem, result=result, before=before, after=after,
-                        summary=summary, files=[])
+    return figures
+
+
+def design_street(problem: StreetProblem, out_dir, *, steps: int = 40, inner: int = 8,
+                  learning_rate: float = 0.1, starts: int = 8, screen: int = 48, seed: int = 0,
+                  step_kmh: float = 1.0, progress: bool = True,
+                  out_option: str = "out_dir") -> Design:
+    """Search, verify, plot and report a street design into `out_dir` (`run_design`).
+
+    Writes `design.json` (the pipeline's schema, with the street's entries of
+    `STREET_SUMMARY_DOC`), `history.npz` (every search step of every start,
+    `SearchResult.history`), `metric_vs_speed.png` (each vehicle's metric against speed,
+    initial and optimised, thresholds and target marked), `profile.png` (both humps to
+    scale), `search_history.png` and `report.html` (one self-contained page), all together
+    once all exist (`jaxhump.OutputSet`).
+
+    Args:
+        problem: the street problem.
+        out_dir: the output folder (created with its parents).
+        steps, inner, learning_rate: the search (see `jaxhump.design.search`).
+        starts, screen, seed: the global search: `screen` designs over the whole box are
+            evaluated first and the `starts` local searches begin at the initial design
+            and the best of them (`starts=1, screen=0` is a local search from the initial
+            design alone).
+        step_kmh: speed spacing of the verification scans, km/h.
+        progress: show progress bars (on a terminal).
+        out_option: how errors name the output folder (the command line's `--out`).
+
+    Returns:
+        `Design` (`StreetDesign`).
+
+    Example:
+        >>> import tempfile
+        >>> from jaxhump import design
+        >>> p = design.StreetProblem("round-top", 30.0, design=("spacing",))
+        >>> rep = design.design_street(p, tempfile.mkdtemp(), steps=1, inner=1,
+        ...                              step_kmh=10.0, progress=False)  # doctest: +SKIP
+        >>> rep.summary["verdict"]["all_met"] in (True, False)           # doctest: +SKIP
+        True
+    """
+    if not isinstance(problem, StreetProblem):
+        raise TypeError(f"problem must be a jaxhump.design.StreetProblem, got "
+                        f"{type(problem).__name__}")
+    check_real("step_kmh", step_kmh, lo=0.0, lo_open=True, unit="km/h")
+    return run_design(
+        problem, out_dir,
+        search_options={"steps": steps, "inner": inner, "learning_rate": learning_rate,
+                        "starts": starts, "screen": screen, "seed": seed},
+        run_options={"step_kmh": step_kmh}, progress=progress, out_option=out_option)

@@ -28,7 +28,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from ..road.seed import HumpRoad
+from ..road.street import Street
 from .vector_field import ModelArgs, vector_field
 from .vehicle import Vehicle
 
@@ -113,7 +113,7 @@ def linear_matrices(vehicle: Vehicle):
         `q = [x_b, theta, x_f, x_r]`.
     """
     sym = _symmetrised(vehicle)
-    flat = HumpRoad(h=0.0, A=0.0)
+    flat = Street.seed(h=0.0, A=0.0)
     args = ModelArgs(vehicle=sym, road=flat, speed=jnp.asarray(10.0))
     y0 = jnp.zeros(8)
     rhs = vector_field(0.0, y0, args)

@@ -53,7 +53,7 @@ class QuarterCar(AbstractVehicleModel):
 
     Example:
         >>> import jaxhump
-        >>> res = jaxhump.simulate(jaxhump.QuarterCar(), jaxhump.HumpRoad(), 30.0, 0.5)
+        >>> res = jaxhump.simulate(jaxhump.QuarterCar(), jaxhump.Street.seed(), 30.0, 0.5)
         >>> res.ys.shape
         (501, 4)
     """

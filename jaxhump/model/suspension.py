@@ -263,7 +263,7 @@ def airborne_time(result, vehicle, road) -> AirborneTime:
         >>> import jaxhump
         >>> from jaxhump import vehicles
         >>> car = vehicles.preset("small_car", unilateral_tyres=True)
-        >>> road = jaxhump.HumpRoad(h=0.0, A=0.0)
+        >>> road = jaxhump.Street.seed(h=0.0, A=0.0)
         >>> res = jaxhump.simulate(car, road, 30.0, 0.5)
         >>> vehicles.airborne_time(res, car, road).front
         0.0

@@ -59,7 +59,7 @@ def check_model(vehicle, road) -> None:
                         f"a jaxhump.AbstractVehicleModel), got {type(vehicle).__name__}")
     if not isinstance(road, AbstractRoad):
         raise TypeError(
-            f"road must be a jaxhump.AbstractRoad (e.g. jaxhump.HumpRoad), got "
+            f"road must be a jaxhump.AbstractRoad (e.g. jaxhump.Street.seed()), got "
             f"{type(road).__name__}"
         )
 
@@ -132,7 +132,7 @@ def simulate(
 
     Args:
         vehicle: the vehicle model (`jaxhump.Vehicle`, `jaxhump.QuarterCar`, ...).
-        road: the road, any `jaxhump.AbstractRoad` (e.g. `jaxhump.HumpRoad`).
+        road: the road, any `jaxhump.AbstractRoad` (e.g. `jaxhump.Street.seed()`).
         speed_kmh: forward speed, km/h, > 0.
         t_end: end time, s.
         ts: save times, s, shape (n,), increasing, within [t0, t_end]; default every
@@ -157,7 +157,7 @@ def simulate(
 
     Example:
         >>> import jaxhump
-        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, 2.0)
+        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(), 54.0, 2.0)
         >>> res.ys.shape
         (2001, 8)
     """

@@ -124,7 +124,7 @@ class SolverOptions(eqx.Module):
     Example:
         >>> import jaxhump
         >>> opts = jaxhump.SolverOptions(rtol=1e-6, atol=1e-9)
-        >>> jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, 1.0,
+        >>> jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(), 54.0, 1.0,
         ...                  options=opts).ys.shape
         (1001, 8)
     """
@@ -267,7 +267,7 @@ class KinkTimes(eqx.Module):
 
     Example:
         >>> import jax.numpy as jnp, jaxhump
-        >>> args = jaxhump.ModelArgs(vehicle=jaxhump.Vehicle(), road=jaxhump.HumpRoad(),
+        >>> args = jaxhump.ModelArgs(vehicle=jaxhump.Vehicle(), road=jaxhump.Street.seed(),
         ...                          speed=jnp.asarray(15.0))
         >>> jaxhump.KinkTimes(max_humps=4)(0.0, 0.1, args).shape  # 4 corners per hump, 2 edges
         (36,)

@@ -99,7 +99,7 @@ def plot_vibration_histories(results, t_on: float | None = 2.0, *, title: str | 
 
     Example:
         >>> import jaxhump
-        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(t_on=0.5), 54.0, 2.0)
+        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(t_on=0.5), 54.0, 2.0)
         >>> fig_va, fig_vs = jaxhump.plot_vibration_histories([res], t_on=0.5)
     """
     colors = ["tab:blue", "tab:red", "tab:green", "tab:purple", "tab:orange", "tab:brown"]

@@ -171,7 +171,7 @@ def plot_motion_panel(vehicle, road, speed_kmh: float, *, t_end: float,
 
     Example:
         >>> import jaxhump
-        >>> fig, res = jaxhump.plot_motion_panel(jaxhump.Vehicle(), jaxhump.HumpRoad(), 47.6,
+        >>> fig, res = jaxhump.plot_motion_panel(jaxhump.Vehicle(), jaxhump.Street.seed(), 47.6,
         ...                                      t_end=4.0, t_transient=2.0)
     """
     from ..core.validation import KMH_TO_MS, check_int, check_real

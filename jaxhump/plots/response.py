@@ -14,7 +14,7 @@ def plot_response(result, title: str | None = None):
     Example:
         >>> import jaxhump
         >>> from jaxhump.plots.response import plot_response
-        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.HumpRoad(), 54.0, 1.0)
+        >>> res = jaxhump.simulate(jaxhump.Vehicle(), jaxhump.Street.seed(), 54.0, 1.0)
         >>> plot_response(res).savefig("response.png")  # doctest: +SKIP
     """
     from matplotlib.figure import Figure

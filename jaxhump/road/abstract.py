@@ -125,7 +125,7 @@ class AbstractRoad(eqx.Module):
         """
         if n_humps is not None or zone_length is not None:
             raise ValueError(
-                f"n_humps and zone_length shape a HumpRoad's zone; a {type(self).__name__} "
+                f"n_humps and zone_length shape a periodic street's zone; a {type(self).__name__} "
                 f"is driven as it is"
             )
         if t_on is None:
@@ -139,10 +139,22 @@ class AbstractRoad(eqx.Module):
         none by default, where layout arrays have dimensions of their own."""
         return []
 
+    def layout_parameters(self) -> dict:
+        """The road's layout by the parameters a person gives it (the seed's `h`, `s1`,
+        `s2`, ...), Python values, for results' attributes; none by default."""
+        return {}
+
     def passage_attrs(self) -> dict:
         """Dataset attributes that name the layout of a passage's road (`n_humps` -1 where
         the road has no zone of humps to count)."""
         return {"n_humps": -1, "road_type": type(self).__name__}
+
+    def hump_crossings(self, speed, wheelbase):
+        """When the vehicle reaches each hump and leaves it, s, `(arrive, leave)` of shape
+        `(n,)`: per-hump windows (`jaxhump.crossing_windows`) need this; the default
+        raises."""
+        raise TypeError(f"{type(self).__name__} does not list its humps "
+                        f"(AbstractRoad.hump_crossings)")
 
     def crossing_times(self, speed, wheelbase):
         """When the first wheel reaches the road's excitation and the last wheel leaves it, s.

@@ -46,7 +46,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..core.validation import check_int, check_real, is_traced
+from ..core.validation import check_int, check_real, is_traced, to_real, to_static_real
 
 __all__ = [
     "AbstractProfile",
@@ -77,6 +77,18 @@ def _concrete(*values) -> bool:
     return not is_traced(*values)
 
 
+def check_corner_width(name: str, width, s1) -> None:
+    """Refuse a corner rounding that is not a static float in `[0, s1 / 4]` (m), by name."""
+    if is_traced(width):
+        raise ValueError(f"{name} is a static option: give a Python float, not a traced value")
+    check_real(name, width, lo=0.0, unit="m", scalar=True)
+    if width > 0.0 and _concrete(s1):
+        limit = float(np.min(np.asarray(s1))) / 4.0
+        if width > limit:
+            raise ValueError(f"{name} = {width:g} m is outside the accepted range [0, s1/4] = "
+                             f"[0, {limit:g}] m")
+
+
 class AbstractProfile(eqx.Module):
     """One hump's longitudinal profile in its own coordinate `x` (m from its start).
 
@@ -98,6 +110,11 @@ class AbstractProfile(eqx.Module):
     @abc.abstractmethod
     def kinks(self) -> Float[Array, " k"]:
         """Local positions (m) of the slope jumps, shape `(n_kinks,)`, sorted."""
+
+    def kinks_at(self, origin) -> Float[Array, "... k"]:
+        """Road positions (m) of the slope jumps of this hump laid from `origin` (m, any
+        shape), shape `origin.shape + (n_kinks,)`."""
+        return jnp.asarray(origin, dtype=float)[..., None] + self.kinks()
 
     def area(self) -> Float[Array, ""]:
         """Cross-section area of the hump, m^2 (the integral over its length)."""
@@ -330,15 +347,48 @@ class FlatTop(AbstractProfile):
         return _table_kinks(self.ramp, self.plateau)
 
 
-class Trapezoid(AbstractProfile):
-    """The seed paper's trapezoidal hump, alone: rises over `s1 / 4`, flat over `s1 / 2`.
+def _ramp(x, w: float):
+    """max(x, 0), or with w > 0 its convolution with a parabolic bump of width w (area 1).
 
-    The same shape as one period of `HumpRoad` without its roughness sine (seed eqs. 1-4).
-    Defaults: the seed's `h = 0.02 m`, `s1 = 0.5 m`.
+    The smoothed ramp is 0 for x <= -w/2, x for x >= w/2 and the quartic
+    `w (tau**3 - tau**4 / 2)`, `tau = x / w + 1/2`, between: C2 in x, so the road
+    height is C2 and its slope C1. Returns (ramp, d ramp / dx).
+    """
+    if w == 0.0:
+        return jnp.maximum(x, 0.0), jnp.where(x > 0.0, 1.0, 0.0)
+    tau = jnp.clip(x / w + 0.5, 0.0, 1.0)
+    inner = w * (tau**3 - 0.5 * tau**4)
+    value = jnp.where(x >= 0.5 * w, x, inner)
+    slope = 3.0 * tau**2 - 2.0 * tau**3
+    return value, slope
+
+
+def _ramp_integral(x, w: float):
+    """`int_-inf^x ramp(x') dx'` of `_ramp`: x^2 / 2 (+ w^2 / 40 past the rounding, the
+    parabolic bump's variance w^2 / 20 over two), and `w^2 (tau^4 / 4 - tau^5 / 10)` within."""
+    if w == 0.0:
+        return 0.5 * jnp.maximum(x, 0.0) ** 2
+    tau = jnp.clip(x / w + 0.5, 0.0, 1.0)
+    inner = w * w * (0.25 * tau**4 - 0.1 * tau**5)
+    return jnp.where(x >= 0.5 * w, 0.5 * x * x + w * w / 40.0, inner)
+
+
+class Trapezoid(AbstractProfile):
+    """The seed paper's trapezoidal hump: rises over `s1 / 4`, flat over `s1 / 2` (eqs. 1-4).
+
+    One period of the seed's road without its roughness sine; `Street.seed` repeats it.
+    Written as the seed writes it, four ramps `h / a (r(x) - r(x - a) - r(x - s1 + a) +
+    r(x - s1))` with `a = s1 / 4`. With `corner_width` > 0 each ramp `r` is `max(x, 0)`
+    convolved with a parabolic bump of that width: the corners are rounded, the height is
+    C2 and smooth in `h` and `s1`, which gradients with respect to the layout need, and the
+    hump reaches `corner_width / 2` beyond `[0, s1]`. Defaults: the seed's `h = 0.02 m`,
+    `s1 = 0.5 m`, exact corners.
 
     Attributes:
-        h: height, m, in (0, 0.3].
-        s1: hump width along the road, m, in [4 h, 50] (ramps no steeper than 1:1).
+        h: height, m, in [0, 0.3] (0: a flat road, the seed's linear checks).
+        s1: hump width along the road, m, in (0, 50] (the seed's Table 2 goes down to
+            0.05 m at 20 mm: ramps steeper than 1:1 are the seed's, not a street's).
+        corner_width: rounding of the corners, m (static), in [0, s1 / 4].
 
     Example:
         >>> import jaxhump
@@ -346,31 +396,54 @@ class Trapezoid(AbstractProfile):
         0.02
     """
 
-    h: Float[Array, ""] = eqx.field(default=0.02, converter=_f)
-    s1: Float[Array, ""] = eqx.field(default=0.5, converter=_f)
-    n_kinks: ClassVar[int] = 4
+    h: Float[Array, ""] = eqx.field(default=0.02, converter=to_real)
+    s1: Float[Array, ""] = eqx.field(default=0.5, converter=to_real)
+    corner_width: float = eqx.field(default=0.0, static=True, converter=to_static_real)
 
     def __check_init__(self):
-        _check_height("Trapezoid.h", self.h)
-        lo = 4.0 * float(np.max(np.asarray(self.h))) if _concrete(self.h) else 0.0
-        check_real("Trapezoid.s1", self.s1, lo=lo, hi=LENGTH_MAX, lo_open=True, unit="m")
+        check_real("Trapezoid.h", self.h, lo=HEIGHT_RANGE[0], hi=HEIGHT_RANGE[1], unit="m")
+        check_real("Trapezoid.s1", self.s1, lo=0.0, hi=LENGTH_MAX, lo_open=True, unit="m")
+        check_corner_width("Trapezoid.corner_width", self.corner_width, self.s1)
+
+    @property
+    def n_kinks(self) -> int:
+        """The four corners, or none when they are rounded (static)."""
+        return 4 if self.corner_width == 0.0 else 0
 
     @property
     def length(self):
         return self.s1
 
+    def _ramps(self, x, fn):
+        a = 0.25 * self.s1
+        return [fn(x, self.corner_width), fn(x - a, self.corner_width),
+                fn(x - (self.s1 - a), self.corner_width), fn(x - self.s1, self.corner_width)]
+
     def height(self, x):
         """Height (m) and slope at local position `x` (m), shapes of `x`."""
-        z, dz, _ = _table(x, self.h, 0.25 * self.s1, 0.5 * self.s1)
-        return z, dz
+        a = 0.25 * self.s1
+        (r0, d0), (r1, d1), (r2, d2), (r3, d3) = self._ramps(x, _ramp)
+        return self.h / a * (r0 - r1 - r2 + r3), self.h / a * (d0 - d1 - d2 + d3)
 
     def integral(self, x):
-        """`int_0^x z dx'`, m^2, shape of `x`."""
-        return _table(x, self.h, 0.25 * self.s1, 0.5 * self.s1)[2]
+        """`int_0^x z dx'`, m^2, shape of `x` (from the rounding's start, `-corner_width / 2`)."""
+        a = 0.25 * self.s1
+        f0, f1, f2, f3 = self._ramps(x, _ramp_integral)
+        return self.h / a * (f0 - f1 - f2 + f3)
 
     def kinks(self):
-        """The four corners, m (local), shape (4,)."""
-        return _table_kinks(0.25 * self.s1, 0.5 * self.s1)
+        """The four corners, m (local), shape (4,); none (shape (0,)) when rounded."""
+        return self.kinks_at(jnp.zeros(()))
+
+    def kinks_at(self, origin):
+        """The corners of the hump laid from `origin` (m), shape `origin.shape + (4,)`
+        (`(0,)` when rounded), each measured from `origin + s1` or `origin` as the seed's
+        eq. 2 does."""
+        o = jnp.asarray(origin, dtype=float)
+        if self.corner_width > 0.0:
+            return jnp.zeros(o.shape + (0,), dtype=float)
+        a = 0.25 * self.s1
+        return jnp.stack([o, o + a, o + self.s1 - a, o + self.s1], axis=-1)
 
 
 class RumbleBars(AbstractProfile):

@@ -30,19 +30,26 @@ pattern plus the enveloping model's reach.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+from typing import Literal
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..core.validation import check_real, is_traced, to_real
+from ..core.validation import check_int, check_real, is_traced, to_real
 from .abstract import AbstractRoad, hump_count_bound
 from .enveloping import AbstractEnveloping
-from .profiles import AbstractProfile, RumbleBars
+from .profiles import AbstractProfile, RumbleBars, Trapezoid
+from .roughness import Roughness
 
 __all__ = ["SpeedProfile", "Street"]
+
+#: Zone entry time of a periodic street's passage when none is given, s (the seed's 2 s).
+T_ON_DEFAULT = 2.0
 
 #: Accepted speeds of a speed profile, km/h.
 SPEED_RANGE_KMH = (0.0, 250.0)
@@ -267,11 +274,20 @@ class Street(AbstractRoad):
             pitch of rumble bars): each hump is enveloped on its own.
         t_on: time at which the front wheel is at the street's origin, s.
         period_length: length after which the pattern of humps repeats, m, or None
-            (default) for a finite street. Set, the street is endless from its first hump
+            (default) for a finite street. Set, the street repeats from its first hump
             on (see `Street.periodic`); it must hold the pattern plus the enveloping reach.
+        n_periods: on a periodic street, how many times the pattern is laid (a whole
+            number >= 1, the seed's `n_humps`), or None (default) for an endless zone.
+        roughness: a `Roughness` sine over the zone of a periodic street (the seed's), or
+            None (default).
+        rear_wheel: "lag" (default, physical): the rear wheel meets each hump one wheelbase
+            after the front one. "seed": the seed's eq. 5 as printed, in which the rear
+            wheel leads by a wheelbase (static).
 
     A finite street does not repeat, so it has no Poincare section: speed scans
-    (`jaxhump.scan_speeds`) need the periodic form, `Street.periodic`.
+    (`jaxhump.scan_speeds`) need the periodic form, `Street.periodic` or `Street.seed`.
+    The seed paper's road is `Street.seed`: one `Trapezoid` repeated every `s1 + s2`
+    metres with the roughness sine.
 
     Example:
         >>> import jaxhump
@@ -287,6 +303,9 @@ class Street(AbstractRoad):
     enveloping: AbstractEnveloping | None = None
     t_on: Float[Array, ""] = eqx.field(default=0.0, converter=_f)
     period_length: Float[Array, ""] | None = eqx.field(default=None, converter=_f_or_none)
+    n_periods: Float[Array, ""] | None = eqx.field(default=None, converter=_f_or_none)
+    roughness: Roughness | None = None
+    rear_wheel: Literal["lag", "seed"] = eqx.field(default="lag", static=True)
 
     def __check_init__(self):
         if isinstance(self.humps, AbstractProfile):
@@ -327,6 +346,22 @@ class Street(AbstractRoad):
                 )
             check_real("Street.period_length", self.period_length, lo=0.0, lo_open=True,
                        unit="m", scalar=True)
+        if self.n_periods is not None:
+            if self.period_length is None:
+                raise ValueError("Street.n_periods counts the repetitions of a periodic street: "
+                                 "set period_length too, or leave n_periods None")
+            check_real("Street.n_periods", self.n_periods, lo=1.0, scalar=True,
+                       integer_valued=True, note=", or None for an endless zone")
+        if self.roughness is not None:
+            if not isinstance(self.roughness, Roughness):
+                raise TypeError(f"Street.roughness must be a Roughness or None, got "
+                                f"{type(self.roughness).__name__}")
+            if self.period_length is None:
+                raise ValueError("Street.roughness (sigma waves per hump period) needs a "
+                                 "periodic street: set period_length")
+        if not isinstance(self.rear_wheel, str) or self.rear_wheel not in ("lag", "seed"):
+            raise ValueError(f"Street.rear_wheel = {self.rear_wheel!r} is not one of "
+                             f"'lag', 'seed'")
         if is_traced(self):
             return
         pos = np.asarray(self.positions)
@@ -444,6 +479,95 @@ class Street(AbstractRoad):
         positions = first_at + spacing * jnp.arange(n_humps, dtype=float)
         return cls(humps=(hump,) * int(n_humps), positions=positions, **kwargs)
 
+    @classmethod
+    def seed(cls, h=0.02, s1=0.5, s2=0.5, A=0.0015, sigma=10.0, t_on=0.0, n_humps=None,
+             corner_width=0.0, rear_wheel="lag") -> "Street":
+        """The seed paper's road (eqs. 1-5): trapezoidal humps with a roughness sine.
+
+        One `Trapezoid` (height `h`, width `s1`) repeated every `s = s1 + s2` metres from
+        road position 0, with `A sin(2 pi sigma p / s)` over the zone (`Roughness`), entered
+        by the front wheel at `t_on`.
+
+        Args:
+            h: hump height, m, in [0, 0.3].
+            s1: hump width, m, > 0.
+            s2: gap between two humps, m, > 0.
+            A: amplitude of the roughness sine, m, >= 0.
+            sigma: waves of the sine per hump period, > 0 (a whole number keeps the road
+                periodic with the humps).
+            t_on: time at which the front wheel enters the zone, s.
+            n_humps: humps in the zone (a whole number >= 1), or None for an endless zone.
+            corner_width: rounding of the trapezoid's corners and of the zone's edges, m, in
+                `[0, min(s1/4, s2)]`: 0 is the seed's exact trapezoid; a small width makes
+                the input C2 in time and smooth in `s1`, `s2`, which gradients need.
+            rear_wheel: "lag" (physical) or "seed" (eq. 5 as printed: the rear wheel leads).
+
+        Each value is one number (a batch of roads is stacked from single ones); anything
+        else is refused with a `ValueError` naming the argument.
+
+        Example:
+            >>> import jaxhump
+            >>> road = jaxhump.Street.seed(h=0.02, s1=0.45, s2=0.55)
+            >>> road.is_periodic, float(road.period_length), float(road.humps[0].s1)
+            (True, 1.0, 0.45)
+        """
+        from .seed import seed_street
+
+        return seed_street("Street.seed ", h=h, s1=s1, s2=s2, A=A, sigma=sigma, t_on=t_on,
+                           n_humps=n_humps, corner_width=corner_width, rear_wheel=rear_wheel)
+
+    @classmethod
+    def seed_from_width_duty(cls, width, duty, **kwargs) -> "Street":
+        """`Street.seed` from the period width `s = s1 + s2` (m, > 0) and the duty ratio
+        `delta = s1 / s` (in (0, 1)); `kwargs` are `Street.seed`'s other arguments.
+
+        Example:
+            >>> import jaxhump
+            >>> road = jaxhump.Street.seed_from_width_duty(1.0, 0.45)
+            >>> round(float(road.humps[0].s1), 3), round(float(road.period_length), 3)
+            (0.45, 1.0)
+        """
+        from .seed import seed_street_from_width_duty
+
+        return seed_street_from_width_duty("Street.seed ", width, duty, **kwargs)
+
+    def seed_layout(self) -> dict | None:
+        """The seed's parameters of a street of its form (one `Trapezoid` at 0 repeated with
+        a `Roughness`), as `Street.seed` takes them (Python values; `s2` is
+        `period_length - s1`), or None for any other street. Concrete streets only."""
+        if not (len(self.humps) == 1 and isinstance(self.humps[0], Trapezoid)
+                and self.roughness is not None and self.speed_profile is None
+                and self.enveloping is None and not is_traced(self)
+                and float(np.asarray(self.positions)[0]) == 0.0):
+            return None
+        hump, period = self.humps[0], float(self.period_length)
+        return {"h": float(hump.h), "s1": float(hump.s1), "s2": period - float(hump.s1),
+                "A": float(self.roughness.A), "sigma": float(self.roughness.sigma),
+                "t_on": float(self.t_on),
+                "n_humps": None if self.n_periods is None else float(self.n_periods),
+                "corner_width": hump.corner_width, "rear_wheel": self.rear_wheel}
+
+    def layout_parameters(self) -> dict:
+        """`seed_layout()` for a street of the seed's form; none for another street (its
+        fields say it all)."""
+        return self.seed_layout() or {}
+
+    def with_seed_layout(self, *, s1=None, s2=None, h=None, A=None, sigma=None) -> "Street":
+        """This street (of the seed's form) with some of the seed's parameters replaced;
+        traceable (no checks: the caller checked the values, e.g. a sweep's grid). The
+        period becomes `s1 + s2` when either is given (`s2` defaults to the current gap)."""
+        hump = self.humps[0]
+        new_hump = dataclasses.replace(
+            hump, **{k: v for k, v in (("s1", s1), ("h", h)) if v is not None})
+        period = self.period_length
+        if s1 is not None or s2 is not None:
+            gap = period - hump.s1 if s2 is None else s2
+            period = new_hump.s1 + gap
+        rough = dataclasses.replace(
+            self.roughness, **{k: v for k, v in (("A", A), ("sigma", sigma)) if v is not None})
+        return dataclasses.replace(self, humps=(new_hump,), period_length=period,
+                                   roughness=rough)
+
     # -- the road in space ------------------------------------------------------------------
 
     @property
@@ -451,36 +575,57 @@ class Street(AbstractRoad):
         """Whether the street repeats (`period_length` set, `Street.periodic`), static."""
         return self.period_length is not None
 
-    def _local(self, p, i: int, pad):
+    def _cut(self):
+        """On a periodic street, how far before a hump's start its repetition begins, m:
+        half the gap from the pattern's last end to its next start, so that each hump's
+        rounding and enveloped reach lie inside one repetition."""
+        span = self.positions[-1] + self.humps[-1].length - self.positions[0]
+        return 0.5 * (self.period_length - span)
+
+    def _local(self, p, i: int, cut):
         """Hump `i`'s own coordinate at road position `p` (m), and where it is on the road.
 
         On a finite street, `p - positions[i]`. On a periodic one, the position within the
-        repetition whose (widened) hump holds `p`: `p - positions[i] - k period_length`, in
-        `[-pad, period_length - pad)`, with `k >= 0` (flat before the first hump). The
-        repetition index is piecewise constant, so gradients in `period_length` and
-        `positions` are those of the hump at its place.
+        repetition that holds `p`: `p - positions[i] - k period_length`, in `[-cut,
+        period_length - cut)`, with `0 <= k < n_periods` (flat before the first hump and
+        after the zone). The repetition index is piecewise constant, so gradients in
+        `period_length` and `positions` are those of the hump at its place.
         """
         x = p - self.positions[i]
         if self.period_length is None:
             return x, None
-        k = jnp.floor((x + pad) / self.period_length)
-        return x - k * self.period_length, k >= 0.0
+        k = jnp.floor((x + cut) / self.period_length)
+        active = k >= 0.0
+        if self.n_periods is not None:
+            active = active & (k < self.n_periods)
+        return x - k * self.period_length, active
 
-    def _sum_humps(self, p, pad, one):
+    def _sum_humps(self, p, one):
         p = jnp.asarray(p, dtype=float)
+        cut = None if self.period_length is None else self._cut()
         z = jnp.zeros_like(p)
         dz = jnp.zeros_like(p)
         for i, hump in enumerate(self.humps):
-            x, active = self._local(p, i, pad)
+            x, active = self._local(p, i, cut)
             zi, dzi = one(hump, x)
             if active is not None:
                 zi, dzi = jnp.where(active, zi, 0.0), jnp.where(active, dzi, 0.0)
             z, dz = z + zi, dz + dzi
+        if self.roughness is not None:
+            r, dr_sine, dr_env = self.roughness.height(
+                p, self.positions[0], self._zone_end(), self.period_length)
+            z, dz = z + r, dz + dr_sine + dr_env
         return z, dz
+
+    def _zone_end(self):
+        """Where a periodic street's zone ends, m (None when endless or finite)."""
+        if self.period_length is None or self.n_periods is None:
+            return None
+        return self.positions[0] + self.n_periods * self.period_length
 
     def point_height(self, p):
         """Road height (m) and slope under a point contact at `p` (m), shapes of `p`."""
-        return self._sum_humps(p, 0.0, lambda hump, x: hump.height(x))
+        return self._sum_humps(p, lambda hump, x: hump.height(x))
 
     def height(self, p):
         """Effective road height (m) and slope at `p` (m): enveloped if the street says so.
@@ -493,7 +638,7 @@ class Street(AbstractRoad):
         """
         if self.enveloping is None:
             return self.point_height(p)
-        return self._sum_humps(p, 0.5 * self.enveloping.reach, self.enveloping.apply)
+        return self._sum_humps(p, self.enveloping.apply)
 
     def hump_extents(self) -> Float[Array, "n 2"]:
         """Road interval (m) over which each hump acts on the wheel, shape `(n, 2)`.
@@ -505,6 +650,32 @@ class Street(AbstractRoad):
         pad = 0.0 if self.enveloping is None else 0.5 * self.enveloping.reach
         return jnp.stack([self.positions - pad, self.positions + lengths + pad], axis=-1)
 
+    def hump_crossings(self, speed, wheelbase):
+        """When the front wheel reaches each hump and the last wheel leaves it, s.
+
+        On a periodic street with a finite zone, every repetition's humps in order
+        (`n_periods` concrete); on an endless one, the first repetition's.
+
+        Args:
+            speed: cruising speed, m/s (a scalar).
+            wheelbase: `l_f + l_r`, m.
+
+        Returns:
+            `(arrive, leave)`, s, each of shape `(n,)` with `n` the humps crossed.
+        """
+        ext = self.hump_extents()
+        if self.is_periodic and self.n_periods is not None:
+            k = jnp.arange(int(self.n_periods), dtype=float)
+            ext = (ext[None, :, :] + (k * self.period_length)[:, None, None]).reshape(-1, 2)
+        shift = self._rear_shift(wheelbase)
+        arrive = self.time_at(ext[:, 0] + jnp.minimum(0.0, shift), speed)
+        leave = self.time_at(ext[:, 1] + jnp.maximum(0.0, shift), speed)
+        return arrive, leave
+
+    def _rear_shift(self, wheelbase):
+        """How far the rear wheel is behind the front one, m (negative when it leads)."""
+        return wheelbase if self.rear_wheel == "lag" else -wheelbase
+
     # -- the road in time -------------------------------------------------------------------
 
     def time_at(self, p, speed, t_on=None):
@@ -514,21 +685,27 @@ class Street(AbstractRoad):
         return t_on + tau / speed
 
     def crossing_times(self, speed, wheelbase):
-        """When the front wheel reaches the first hump and the rear wheel leaves the last, s.
+        """When the first wheel reaches the first hump and the last wheel leaves the last, s.
 
         Args:
             speed: cruising speed, m/s (any shape).
             wheelbase: `l_f + l_r`, m.
 
         Returns:
-            `(t_enter, t_exit)`, s, over the humps' extents (enveloping reach included);
-            `t_exit` is `inf` on a periodic street.
+            `(t_enter, t_exit)`, s, over the humps' extents (enveloping reach included), on
+            a periodic street over its zone (`n_periods` whole periods); `t_exit` is `inf`
+            where the zone is endless.
         """
+        shift = self._rear_shift(wheelbase)
         extents = self.hump_extents()
-        t_enter = self.time_at(extents[0, 0], speed)
+        t_enter = self.time_at(extents[0, 0] + jnp.minimum(0.0, shift), speed)
         if self.is_periodic:
-            return t_enter, jnp.full(jnp.shape(t_enter), jnp.inf)
-        return t_enter, self.time_at(extents[-1, 1] + wheelbase, speed)
+            end = self._zone_end()
+            if end is None:
+                return t_enter, jnp.full(jnp.shape(t_enter), jnp.inf)
+        else:
+            end = extents[-1, 1]
+        return t_enter, self.time_at(end + jnp.maximum(0.0, shift), speed)
 
     def wheel_positions(self, t, speed, wheelbase):
         """Front and rear wheel positions (m) and the vehicle's speed (m/s) at `t` (s).
@@ -548,7 +725,7 @@ class Street(AbstractRoad):
         else:
             p_f = self.speed_profile.position(s)
             v = speed * self.speed_profile.ratio(p_f)
-        return p_f, p_f - wheelbase, v
+        return p_f, p_f - self._rear_shift(wheelbase), v
 
     def wheel_inputs(self, t, speed, wheelbase):
         """Road displacement under each wheel and its exact time derivative.
@@ -568,18 +745,27 @@ class Street(AbstractRoad):
 
     @property
     def has_kinks(self) -> bool:
-        """True for point contact over profiles with slope jumps (enveloped inputs have none
-        the controller could be told: a moving average is C1, a cam's switches are not known
-        in advance)."""
-        return self.enveloping is None and any(h.n_kinks > 0 for h in self.humps)
+        """True for point contact over profiles with slope jumps, or a roughness zone with
+        sharp edges (enveloped inputs have none the controller could be told: a moving
+        average is C1, a cam's switches are not known in advance)."""
+        if self.enveloping is not None:
+            return False
+        sharp_zone = self.roughness is not None and self.roughness.edge_width == 0.0
+        return sharp_zone or any(h.n_kinks > 0 for h in self.humps)
 
-    def kink_positions(self) -> Float[Array, " k"]:
-        """Road positions (m) of every slope jump of the point-contact profile, shape (k,)."""
-        parts = [h.kinks() + self.positions[i] for i, h in enumerate(self.humps)
-                 if h.n_kinks > 0]
+    def kink_positions(self, origins=None) -> Float[Array, "... k"]:
+        """Road positions (m) of every slope jump of the point-contact profile, shape (k,);
+        with `origins` (m, shape `(r,)`), those of the repetitions of the pattern whose
+        street origin is at each (`positions[i] + origins`), shape `(r, k)`."""
+        parts = []
+        for i, hump in enumerate(self.humps):
+            if hump.n_kinks > 0:
+                at = self.positions[i] if origins is None else self.positions[i] + origins
+                parts.append(hump.kinks_at(at))
         if not parts:
-            return jnp.zeros((0,), dtype=float)
-        return jnp.concatenate(parts)
+            shape = (0,) if origins is None else (jnp.shape(origins)[0], 0)
+            return jnp.zeros(shape, dtype=float)
+        return jnp.concatenate(parts, axis=-1)
 
     def kink_times(self, speed, wheelbase, t0, t1, max_humps: int = 0):
         """Times in [t0, t1] (s) where the input's slope jumps under either wheel.
@@ -587,26 +773,35 @@ class Street(AbstractRoad):
         On a finite street every kink of every hump is listed (the street's humps are few,
         so `max_humps` is not needed and ignored). On a periodic street, the kinks of
         `max_humps` repetitions of the pattern from the first one the rear wheel can meet
-        in `[t0, t1]` (as `HumpRoad.kink_times`; `humps_bound` gives enough). Unused
-        entries are `+inf`.
+        in `[t0, t1]` (`humps_bound` gives enough), and the zone's two edges where a
+        roughness sine starts and stops sharply. Unused entries are `+inf`.
 
         Returns:
             Sorted times, s, shape `(2 k,)` with `k` the street's number of kinks, or
-            `(2 k max_humps,)` on a periodic street.
+            `(2 (k max_humps + e),)` on a periodic street with `e` zone edges.
         """
         if not self.has_kinks:
             return jnp.zeros((0,), dtype=float)
-        kinks = self.kink_positions()
-        if self.is_periodic:
+        if not self.is_periodic:
+            kinks = self.kink_positions()
+        else:
             if max_humps <= 0:
                 return jnp.zeros((0,), dtype=float)
             period = self.period_length
             k0 = jnp.floor((speed * (t0 - self.t_on) - wheelbase - self.positions[0])
                            / period) - 1.0
             k = jnp.maximum(k0, 0.0) + jnp.arange(max_humps, dtype=float)
-            kinks = (kinks[None, :] + k[:, None] * period).reshape(-1)
+            n = jnp.inf if self.n_periods is None else self.n_periods
+            kinks = jnp.where((k < n)[:, None], self.kink_positions(k * period),
+                              jnp.inf).reshape(-1)
+            if self.roughness is not None and self.roughness.edge_width == 0.0:
+                end = self._zone_end()
+                edges = jnp.stack([self.positions[0], jnp.asarray(
+                    jnp.inf if end is None else end, dtype=float)])
+                kinks = jnp.concatenate([kinks, edges])
+        shift = self._rear_shift(wheelbase)
         times = jnp.concatenate([self.time_at(kinks, speed),
-                                 self.time_at(kinks + wheelbase, speed)])
+                                 self.time_at(kinks + shift, speed)])
         times = jnp.where((times >= t0) & (times <= t1), times, jnp.inf)
         return jnp.sort(times)
 
@@ -616,7 +811,7 @@ class Street(AbstractRoad):
         A finite street: all of them (static, the arguments are not needed). A periodic
         street: the repetitions of its pattern one wheel list must hold over `[t0, t1]` (s)
         at the largest `speed` (m/s) and `wheelbase` (m), a power of two, from concrete
-        values (as `HumpRoad.humps_bound`).
+        values (`hump_count_bound`).
         """
         if not self.is_periodic:
             return len(self.humps)
@@ -651,3 +846,103 @@ class Street(AbstractRoad):
             return jnp.asarray(jnp.inf)
         mean_spacing = (self.positions[-1] - self.positions[0]) / (len(self.humps) - 1)
         return mean_spacing / speed
+
+    def steady_periods(self, wheelbase: float) -> tuple[float, float] | None:
+        """Repetitions with both wheels inside the zone and clear of its edges, their
+        rounding and the enveloping reach; None when the street is finite, a roughness sine
+        does not repeat with the humps (`sigma` not whole), the pattern does not start at
+        the origin of the phase, or no repetition is that far inside."""
+        if not self.is_periodic or float(np.asarray(self.positions)[0]) != 0.0:
+            return None
+        if self.roughness is not None and not self.roughness.whole:
+            return None
+        reach = 0.0 if self.enveloping is None else float(self.enveloping.reach)
+        rounding = max([getattr(h, "corner_width", 0.0) for h in self.humps]
+                       + [0.0 if self.roughness is None else self.roughness.edge_width])
+        margin = math.ceil((abs(float(wheelbase)) + reach + rounding)
+                           / float(self.period_length)) + 1
+        k_hi = math.inf if self.n_periods is None else float(self.n_periods) - margin - 1.0
+        return (float(margin), k_hi) if k_hi >= margin else None
+
+    def zone_periods(self, n_humps=None, zone_length=None) -> float:
+        """The repetitions in a passage's zone: `n_humps` (the seed's word: one hump per
+        repetition), or enough whole periods to cover `zone_length` (m), or the street's
+        own `n_periods`.
+
+        Raises:
+            ValueError: both given, a finite street, or neither for an endless street.
+        """
+        if n_humps is not None and zone_length is not None:
+            raise ValueError("give n_humps or zone_length, not both")
+        if not self.is_periodic:
+            if n_humps is not None or zone_length is not None:
+                raise ValueError(
+                    "n_humps and zone_length shape the zone of a periodic street "
+                    "(Street.seed, Street.periodic); a finite Street is driven as it is")
+            return float(len(self.humps))
+        if n_humps is not None:
+            check_int("n_humps", n_humps, 1)
+            return float(n_humps)
+        if zone_length is not None:
+            check_real("zone_length", zone_length, lo=0.0, lo_open=True, unit="m")
+            s = float(np.max(np.asarray(self.period_length)))
+            # A zone holds whole periods (hump plus gap): round up, at least one hump.
+            return float(max(1, math.ceil(float(zone_length) / s - 1e-9)))
+        if self.n_periods is None:
+            raise ValueError(
+                "the road's zone is endless (n_humps = None): give n_humps or zone_length "
+                "for a passage")
+        return float(self.n_periods)
+
+    def for_passage(self, t_on=None, n_humps=None, zone_length=None) -> "Street":
+        """The road of one passage: a periodic street's zone made finite (`zone_periods`)
+        and entered at `t_on` (default `T_ON_DEFAULT`, the seed's 2 s); a finite street
+        as it is, `t_on` replaced where given."""
+        n = self.zone_periods(n_humps, zone_length)
+        if not self.is_periodic:
+            return self if t_on is None else dataclasses.replace(self, t_on=t_on)
+        t_on = T_ON_DEFAULT if t_on is None else t_on
+        return dataclasses.replace(self, t_on=t_on, n_periods=n)
+
+    def scalar_leaves(self) -> list:
+        """The leaves that are one number in one street: `t_on`, the period, the zone's
+        count, the roughness and the fields of the seed's trapezoid (a street's positions
+        and other profiles' arrays have dimensions of their own)."""
+        leaves = [self.t_on, self.period_length, self.n_periods]
+        leaves += jax.tree.leaves(self.roughness)
+        leaves += [leaf for h in self.humps if isinstance(h, Trapezoid)
+                   for leaf in jax.tree.leaves(h)]
+        return [leaf for leaf in leaves if leaf is not None]
+
+    def passage_attrs(self) -> dict:
+        """Dataset attributes that name the layout of a passage's street: `n_humps` (in the
+        zone), `road_type`, and for the seed's form its `s1_m`, `s2_m`, `h_m`, `A_m`,
+        `sigma`."""
+        if self.is_periodic:
+            n = -1 if self.n_periods is None else int(self.n_periods) * len(self.humps)
+        else:
+            n = len(self.humps)
+        attrs = {"n_humps": n, "road_type": type(self).__name__}
+        seed = self.seed_layout()
+        if seed is not None:
+            attrs.update(s1_m=seed["s1"], s2_m=seed["s2"], h_m=seed["h"], A_m=seed["A"],
+                         sigma=seed["sigma"])
+        return attrs
+
+    # The seed road's fields before it was a street, and where they are now.
+    _SEED_SPELLING = {
+        "s1": "street.humps[0].s1", "h": "street.humps[0].h",
+        "s2": "street.period_length - street.humps[0].s1", "width": "street.period_length",
+        "duty": "street.humps[0].s1 / street.period_length", "A": "street.roughness.A",
+        "sigma": "street.roughness.sigma", "n_humps": "street.n_periods",
+        "corner_width": "street.humps[0].corner_width",
+        "zone_length": "street.n_periods * street.period_length",
+        "zone_humps": "street.zone_periods",
+    }
+
+    def __getattr__(self, name):
+        spelling = Street._SEED_SPELLING.get(name)
+        if spelling is None:
+            raise AttributeError(name)
+        raise AttributeError(f"a Street has no {name}: the seed's road is a Street "
+                             f"(Street.seed); its {name} is {spelling} (or street.seed_layout())")

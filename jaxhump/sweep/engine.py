@@ -53,7 +53,6 @@ from ..numerics.batch import map_chunked
 from ..numerics.simulate import initial_state
 from ..numerics.solve import SolverOptions, solve
 from ..road.abstract import hump_count_bound
-from ..road.seed import HumpRoad
 from ..road.street import Street
 from .grid import (
     AXES,
@@ -157,13 +156,8 @@ def _road_dict(road, grid: SweepGrid) -> dict:
     """The road's fields that a grid point does not override."""
     if grid.layout is None:
         swept = grid.names
-        out = {}
-        for f in dataclasses.fields(road):
-            if f.name in ("s1", "s2", "h") or f.name in swept:
-                continue
-            v = getattr(road, f.name)
-            out[f.name] = v if isinstance(v, str) or v is None else float(v)
-        return out
+        return {k: v for k, v in road.seed_layout().items()
+                if k not in ("s1", "s2", "h") and k not in swept}
     layout = grid.layout
     env = layout.street.enveloping
     return {
@@ -238,8 +232,11 @@ def _job(grid: SweepGrid, settings: SweepSettings, vehicle, road, block) -> dict
 def _store_settings_attrs(grid: SweepGrid, vehicle, road) -> dict:
     """`settings_attrs` of the vehicle and the road, without the road's swept fields."""
     attrs = settings_attrs(vehicle, road)
+    # The base road's description would name values the grid replaces.
+    attrs.pop("road_spec", None)
     if grid.layout is None:
-        swept = {"s1", "s2", "h"} | set(grid.names)
+        swept = {"s1", "s2", "h", "humps", "positions", "period_length", "roughness"} \
+            | set(grid.names)
         attrs["road_kind"] = "hump_road"
     else:
         swept = {"humps"} | ({"positions"} if "spacing" in grid.names else set())
@@ -265,19 +262,16 @@ _PREPARED: dict = {}
 def _block_metrics(vehicle, road, y0, ts, window, lanes, options, metrics, dt_save, seat):
     """Metrics of every lane (vmapped over the lane axis of `lanes`).
 
-    `road` is a `HumpRoad` (the grid overrides s1, s2, h and A, sigma where swept; `window`
-    is the mask of the samples after the transient) or a `Street` (the grid's profile
-    fields and spacing put in; `window` names the passage window).
+    `road` is the seed's periodic road (the grid overrides s1, s2, h and A, sigma where
+    swept; `window` is the mask of the samples after the transient) or a finite street (the
+    grid's profile fields and spacing put in; `window` names the passage window).
     """
     def one(p):
         speed_ms = p["speed"] * KMH_TO_MS
-        if isinstance(road, HumpRoad):
-            kw = {"s1": p["duty"] * p["width"], "s2": (1.0 - p["duty"]) * p["width"],
-                  "h": p["height"]}
-            for extra in ("A", "sigma"):
-                if extra in p:
-                    kw[extra] = p[extra]
-            road_p = dataclasses.replace(road, **kw)
+        if road.is_periodic:
+            road_p = road.with_seed_layout(
+                s1=p["duty"] * p["width"], s2=(1.0 - p["duty"]) * p["width"], h=p["height"],
+                A=p.get("A"), sigma=p.get("sigma"))
             mask = window
         else:
             road_p = street_at(road, {k: v for k, v in p.items() if k != "speed"})
@@ -328,7 +322,7 @@ def _prepare(job: dict, n_lanes: int, shard: bool):
         dt_save = settings.dt_save
         window = settings.window
     else:
-        road = HumpRoad(**job["road"])
+        road = Street.seed(**job["road"])
         if any(m not in WINDOW_ONLY_METRICS for m in settings.metrics):
             # Filters with memory need the record from the start.
             n = int(round(settings.t_end / settings.dt_save)) + 1
@@ -505,9 +499,10 @@ def _check_arguments(grid, vehicle, road, settings, chunk_size, workers, retries
     if not isinstance(vehicle, AbstractVehicleModel):
         raise TypeError(f"vehicle must be a vehicle model (jaxhump.Vehicle, jaxhump.QuarterCar, "
                         f"...), got {type(vehicle).__name__}")
-    if grid.layout is None and not isinstance(road, HumpRoad):
-        raise TypeError(f"road must be a jaxhump.HumpRoad for a grid over the hump road, got "
-                        f"{type(road).__name__} (a street is swept by a grid made with "
+    seed = road.seed_layout() if isinstance(road, Street) else None
+    if grid.layout is None and seed is None:
+        raise TypeError(f"road must be the seed's road (jaxhump.Street.seed) for a grid over "
+                        f"it, got {road!r:.80} (a street is swept by a grid made with "
                         f"SweepGrid(..., road=street))")
     if grid.layout is not None and road is not grid.road:
         raise ValueError("road: a street sweep drives the street its grid was made with "
@@ -526,11 +521,11 @@ def _check_arguments(grid, vehicle, road, settings, chunk_size, workers, retries
             raise TypeError(f"scheduler must be an address string, got "
                             f"{type(scheduler).__name__}")
         _scheduler_address(scheduler)
-    if grid.layout is None and road.corner_width > 0.0:
+    if grid.layout is None and seed["corner_width"] > 0.0:
         limit = min(float(grid.axes["duty"].min() * grid.axes["width"].min()) / 4.0,
                     float(((1.0 - grid.axes["duty"]).min()) * grid.axes["width"].min()))
-        if road.corner_width > limit:
-            raise ValueError(f"road corner_width = {road.corner_width:g} m is outside the "
+        if seed["corner_width"] > limit:
+            raise ValueError(f"road corner_width = {seed['corner_width']:g} m is outside the "
                              f"accepted range [0, min(s1/4, s2)] = [0, {limit:g}] m over the grid")
 
 
@@ -539,7 +534,7 @@ def run_sweep(
     store,
     *,
     vehicle: AbstractVehicleModel | None = None,
-    road: HumpRoad | None = None,
+    road: Street | None = None,
     settings: SweepSettings | None = None,
     chunk_size: int = 64,
     workers: int = 2,
@@ -560,7 +555,7 @@ def run_sweep(
             it holds this sweep.
         vehicle: the vehicle model (default the half-vehicle `Vehicle()`; any
             `jaxhump.AbstractVehicleModel` whose class can be imported by its module).
-        road: over the hump road, its fixed fields (default `HumpRoad()`); the grid
+        road: over the hump road, its fixed fields (default `Street.seed()`); the grid
             overrides s1, s2, h (and A, sigma when swept). Over a street, leave it out: the
             grid holds the street (`SweepGrid(..., road=street)`).
         settings: numerical settings and metrics (default `SweepSettings()`).
@@ -608,7 +603,7 @@ def run_sweep(
 
     vehicle = Vehicle() if vehicle is None else vehicle
     if road is None:
-        road = HumpRoad() if getattr(grid, "layout", None) is None else grid.road
+        road = Street.seed() if getattr(grid, "layout", None) is None else grid.road
     settings = SweepSettings() if settings is None else settings
     _check_arguments(grid, vehicle, road, settings, chunk_size, workers, retries, max_chunks,
                      scheduler)

@@ -3,7 +3,7 @@
 A sweep maps ride metrics (from the registry, `jaxhump.comfort.metrics.METRICS`) over a grid of
 speeds and layouts, on one of two kinds of road:
 
-- the seed's periodic hump road (`HumpRoad`): speed (km/h) x hump period length `width` s
+- the seed's periodic hump road (`Street.seed`): speed (km/h) x hump period length `width` s
   (m) x duty ratio `duty` delta x hump height `height` h (m), and optionally the roughness
   amplitude `A` (m) and frequency ratio `sigma`;
 - a street of equally spaced standard humps (`Street` of `RoundTop`, `Sinusoidal`, `FlatTop`,
@@ -30,7 +30,7 @@ from ..core.files import read_toml
 from ..core.schema import Key, ListOf, Number, OneOf, Table, Text, fields_table, load
 from ..core.validation import check_int, check_real, check_solver_options
 from ..model.vehicle import Vehicle
-from ..road.seed import HumpRoad
+from ..road.seed import SeedRoadFields
 from ..road.street import Street
 
 __all__ = ["SweepGrid", "SweepSettings", "load_sweep_config", "sweep_schema", "block_shape",
@@ -279,14 +279,14 @@ SETTINGS_TABLE = Table((
 def sweep_schema(profile: str | None = None) -> Table:
     """The schema of a sweep configuration: `[grid]`, `[sweep]`, `[vehicle]` and `[road]`.
 
-    Over the seed's hump road (`profile` None) `[road]` holds `HumpRoad` fields and `[grid]`
+    Over the seed's hump road (`profile` None) `[road]` holds `Street.seed`'s arguments and `[grid]`
     the axes of `AXES`. With `profile`, the `[road] profile` of the file, the sweep is over
     a street of that profile: `[road]` holds its layout and fixed fields, and `[grid]` the
     speed and the profile's axes of `STREET_AXES` (all of them, for a name that is not a
     profile: the `profile` key refuses it).
     """
     if profile is None:
-        grid, road = _grid_table(AXES), fields_table(HumpRoad)
+        grid, road = _grid_table(AXES), fields_table(SeedRoadFields)
     else:
         key = _spelt(profile) if isinstance(profile, str) else None
         if key in PROFILES:
@@ -396,7 +396,8 @@ class SweepGrid:
         height: hump heights h, m, >= 0; default the road's.
         A: roughness amplitudes, m (optional axis).
         sigma: roughness frequency ratios (optional axis).
-        road: a `HumpRoad` whose values fill the axes not given, or the `Street` swept.
+        road: the seed's road (`Street.seed`) whose values fill the axes not given, or
+            the `Street` swept.
         **street_axes: over a street, the profile's fields and `spacing` (m) to sweep.
 
     Each axis is a number, a list of numbers, a range `{"start", "stop", "step"}` (stop
@@ -419,24 +420,25 @@ class SweepGrid:
     """
 
     def __init__(self, speed, width=None, duty=None, height=None, A=None, sigma=None,
-                 *, road: HumpRoad | Street | None = None, **street_axes):
-        road = HumpRoad() if road is None else road
+                 *, road: Street | None = None, **street_axes):
+        road = Street.seed() if road is None else road
         given = {"speed": speed, "width": width, "duty": duty, "height": height, "A": A,
                  "sigma": sigma}
         self.road = road
         self.axes: dict[str, np.ndarray] = {}
-        if isinstance(road, Street):
+        if not isinstance(road, Street):
+            raise TypeError(f"road must be a jaxhump.Street (Street.seed for the seed's road), "
+                            f"got {type(road).__name__}")
+        seed = road.seed_layout()
+        if seed is None:
             self.layout = street_layout(road)
             self._street_axes(given, street_axes)
-        elif isinstance(road, HumpRoad):
+        else:
             self.layout = None
             if street_axes:
                 raise ValueError(f"unknown grid axis/axes {sorted(street_axes)}; accepted: "
                                  f"{list(AXES)}")
-            self._hump_road_axes(given, road)
-        else:
-            raise TypeError(f"road must be a jaxhump.HumpRoad or a jaxhump.Street, got "
-                            f"{type(road).__name__}")
+            self._hump_road_axes(given, seed)
         if self.size > MAX_GRID_POINTS:
             raise ValueError(
                 f"the grid {'x'.join(map(str, self.shape))} holds {self.size:.3g} points, more "
@@ -445,8 +447,9 @@ class SweepGrid:
         if self.layout is not None:
             self.longest_hump = _check_street_grid(self)
 
-    def _hump_road_axes(self, given, road):
-        defaults = {"width": float(road.width), "duty": float(road.duty), "height": float(road.h)}
+    def _hump_road_axes(self, given, seed):
+        width = seed["s1"] + seed["s2"]
+        defaults = {"width": width, "duty": seed["s1"] / width, "height": seed["h"]}
         for name in AXES:
             spec = given[name]
             if spec is None:
@@ -477,12 +480,13 @@ class SweepGrid:
                 self.axes[name] = parse_axis(name, named[name], STREET_AXES)
 
     @classmethod
-    def from_dict(cls, spec: Mapping, *, road: HumpRoad | Street | None = None) -> "SweepGrid":
+    def from_dict(cls, spec: Mapping, *, road: Street | None = None) -> "SweepGrid":
         """A grid from a mapping of axis names to specs, checked as a TOML `[grid]` table.
 
         Over a street, the axes its profile has are checked when the grid is built.
         """
-        spec = load(_STREET_GRID if isinstance(road, Street) else _grid_table(AXES), spec,
+        over_street = isinstance(road, Street) and road.seed_layout() is None
+        spec = load(_STREET_GRID if over_street else _grid_table(AXES), spec,
                     at=("grid",))
         if spec.get("speed") is None:
             raise ValueError("speed: the grid needs speeds, km/h (none given: give --speed or "
