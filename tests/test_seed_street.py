@@ -114,3 +114,43 @@ def test_the_seed_street_refuses_bad_values_naming_the_spelling_used():
         jaxhump.HumpRoad(s2=-1.0)
     with pytest.raises(TypeError, match="unknown parameter"):
         jaxhump.HumpRoad(width=1.0)
+
+
+@pytest.mark.parametrize("road", [
+    jaxhump.Street.seed(n_humps=3, rear_wheel="seed"),
+    jaxhump.Street.equally_spaced(jaxhump.RoundTop(), 2, 12.0, first_at=2.0,
+                                  enveloping=jaxhump.MovingAverage(0.2)),
+    jaxhump.Street(humps=(jaxhump.FlatTop(),), positions=jnp.array([3.0]),
+                   speed_profile=jaxhump.SpeedProfile([0.0, 5.0, 20.0], [30.0, 15.0, 30.0])),
+])
+def test_inputs_under_any_wheels_are_the_two_wheels_inputs_to_the_bit(road):
+    t = np.linspace(0.0, 4.0, 801)
+    z, zd = road.inputs_at(t, 8.0, (0.0, 1.3, 2.6), (0.7, -0.7, 0.0))
+    assert z.shape == zd.shape == (801, 3)
+    for pair in (road.wheel_inputs(t, 8.0, 2.6), road.wheel_inputs(t, 8.0, 1.3)):
+        _same(z[:, 0], pair[0])
+        _same(zd[:, 0], pair[1])
+    _same(z[:, 2], road.wheel_inputs(t, 8.0, 2.6)[2])
+    _same(zd[:, 1], road.wheel_inputs(t, 8.0, 1.3)[3])
+    assert np.ptp(z[:, 1]) > 0.0  # the middle wheel crosses the humps too
+
+
+def test_a_road_of_two_wheels_refuses_a_third_by_name():
+    class Two(jaxhump.AbstractRoad):
+        def height(self, p):
+            return jnp.zeros_like(p), jnp.zeros_like(p)
+
+        def wheel_inputs(self, t, speed, wheelbase):
+            zero = jnp.zeros_like(jnp.asarray(t, dtype=float))
+            return zero, zero, zero, zero
+
+        def kink_times(self, speed, wheelbase, t0, t1, max_humps):
+            return jnp.zeros((0,))
+
+        @property
+        def has_kinks(self):
+            return False
+
+    assert Two().inputs_at(0.5, 3.0, (0.0,))[0].shape == (1,)
+    with pytest.raises(TypeError, match="3 wheels need its inputs_at"):
+        Two().inputs_at(0.5, 3.0, (0.0, 1.0, 2.0))

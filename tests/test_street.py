@@ -200,3 +200,11 @@ def test_slowing_for_humps_brakes_and_accelerates_at_the_given_rates():
     assert vc > vx
     with pytest.raises(ValueError, match="crossing_kmh = 60 km/h is outside"):
         SpeedProfile.slowing_for(st, 50.0, 60.0, braking=1.5, acceleration=1.0)
+
+
+def test_street_names_bad_positions_and_takes_a_list_of_humps():
+    with pytest.raises(ValueError, match=r"Street.positions = \('x',\) is not an array of "
+                                         r"numbers"):
+        Street(humps=(RoundTop(),), positions=("x",))
+    street = Street(humps=[RoundTop(), RoundTop()], positions=[0.0, 10.0])
+    assert isinstance(street.humps, tuple) and len(street.humps) == 2

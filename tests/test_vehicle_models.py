@@ -125,6 +125,26 @@ def test_a_street_design_takes_any_model():
     assert res.history["x"].shape == (3, 2, 3)
 
 
+def test_the_seed_layout_design_takes_any_model(tmp_path):
+    # The whole pipeline: search, exact verification, design.json and the report, on the
+    # seed's periodic road with a quarter car for a fleet.
+    p = design.DesignProblem(vehicles=(CAR,), n_speeds=2, n_above=1, n_phases=1,
+                             window=(0.5, 1.0))
+    obj = design.Objective(p)
+    x = np.array([2.5, 0.3])
+    g = obj.gradient(x)
+    e = np.array([1e-6, 0.0])
+    fd = (obj.evaluate(x + e)["objective"] - obj.evaluate(x - e)["objective"]) / 2e-6
+    assert g["grad"][0] == pytest.approx(fd, rel=1e-4, abs=1e-8)
+    rep = design.design(p, tmp_path / "d", starts=1, steps=1, map_size=(2, 2), step_kmh=20.0,
+                        lyapunov=False, progress=False)
+    assert rep.summary["kind"] == "seed_layout" and "fleet mean" in \
+        rep.summary["requirements"][0]["vehicle"]
+    assert (tmp_path / "d" / "report.html").stat().st_size > 0
+    with pytest.raises(TypeError, match="all be of one model"):
+        design.DesignProblem(vehicles=(CAR, jaxhump.Vehicle()))
+
+
 class _NoField(jaxhump.AbstractVehicleModel):
     m: float = 1.0
 

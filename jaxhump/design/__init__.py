@@ -6,7 +6,7 @@ with comfort, deterrent and pass requirements (`StreetProblem`, `design_street`)
 seed's periodic trapezoid (hump period width, duty ratio, optionally height) tuned so that
 the band of bad vibration leaves the legal speed range (`DesignProblem`, `design`). Both
 are searched with optax through gradients of the simulation and verified by dense scans of
-the exact model. Its command, `jaxhump optimize`,
+the exact model, both through one pipeline (`run_design`). Its command, `jaxhump optimize`,
 is registered through the `jaxhump.commands` entry point (`jaxhump.design.cli:register`).
 
 The public names are loaded on first use (PEP 562), so the command's `--help` needs no JAX.
@@ -30,6 +30,7 @@ _EXPORTS = {
     ".street_objective": ("StreetObjective",),
     ".street_verify": ("StreetVerification", "verification_speeds", "verify_street"),
     ".street_design": ("StreetDesign", "design_street"),
+    ".pipeline": ("AbstractDesignProblem", "Design", "run_design"),
 }
 _WHERE = {name: module for module, names in _EXPORTS.items() for name in names}
 

@@ -28,7 +28,8 @@ problems of it.
  "jaxhump_version": str}
 ```
 
-and each problem adds its own keys (`StreetDesign` and `DesignProblem.summarise` list them).
+and each problem adds its own keys (`street_design.STREET_SUMMARY_DOC` and
+`seed_design.summarise` list them).
 """
 
 from __future__ import annotations

@@ -324,6 +324,9 @@ def _street_section(problem) -> list[str]:
         rows.append(f"<tr><th>{_e(label.replace('.', ' '))}</th>{_value_cell(value, unit)}</tr>")
     rows.append(f"<tr><th>target speed</th>{_value_cell(problem['target_kmh'], 'km/h')}</tr>")
     extra = {k: v for k, v in problem.items() if k not in ("street", "target_kmh", "fleet")}
+    # A list of records (a fleet's vehicles with every field) stays in design.json.
+    extra = {k: (f"{len(v)} (their fields in design.json)" if isinstance(v, list) and v
+                 and all(isinstance(e, Mapping) for e in v) else v) for k, v in extra.items()}
     for name, value in _flatten(extra):
         label, unit = _split_unit(name)
         rows.append(f"<tr><th>{_e(label)}</th>{_value_cell(value, unit)}</tr>")

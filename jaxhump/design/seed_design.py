@@ -173,7 +173,7 @@ def summarise(problem: DesignProblem, result: SearchResult, obj: Objective, befo
     lay0, lay1 = _layout_json(problem, x0), _layout_json(problem, x1)
     problem_json = _problem_json(problem)
     problem_json.update(
-        street={"kind": "seed trapezoids", "road": problem.road.seed_layout()},
+        street={"kind": "seed trapezoids"},
         target_kmh=float(problem.v_limit), fleet=_fleet_json(problem))
     return {
         "units": {"*_m": "m", "*_kmh": "km/h", "objective, comfort_legal, discomfort_above_limit,"

@@ -43,7 +43,7 @@ def _metric_fn(problem: DesignProblem, options: jaxhump.SolverOptions):
         t_on = problem.t_on + phase * x[0] / speed_ms
         road = problem.road_for(x, t_on)
         # Every fixed step is kept (`ts=None`); the metric's window selects those inside it.
-        res = jaxhump.solve(vehicle, road, speed_ms, jnp.zeros(8), 0.0, t_end, None, options)
+        res = jaxhump.solve(vehicle, road, speed_ms, problem.rest_state, 0.0, t_end, None, options)
         filled = jnp.isfinite(res.ts)
         window = filled & (jnp.where(filled, res.ts, 0.0) >= t_a - 0.5 * dt)
         record = jaxhump.Record(res.ys, res.body_acc, res.pitch_acc, window, dt)

@@ -79,7 +79,8 @@ class DesignProblem(AbstractDesignProblem):
         duty_bounds: bounds of the duty ratio `delta`, inside (0, 1).
         height_bounds: bounds of the hump height `h`, m, or None to keep `road.h` fixed.
         initial: initial layout `{"width": s, "duty": delta[, "height": h]}`, inside the bounds.
-        vehicles: the fleet (one or more `jaxhump.Vehicle`), equally weighted.
+        vehicles: the fleet (one or more vehicle models of one class, e.g.
+            `jaxhump.Vehicle`), equally weighted.
         road: template road: height, roughness `A`, `sigma`, `rear_wheel` come from it
             (its `s1`, `s2` are replaced by the design; `t_on` by the start phases).
         metric: "rms_body_acc" (r.m.s. body acceleration, default) or "wk_rms" (ISO 2631-1
@@ -115,7 +116,7 @@ class DesignProblem(AbstractDesignProblem):
     duty_bounds: tuple[float, float] = (0.08, 0.5)
     height_bounds: tuple[float, float] | None = None
     initial: dict | None = None
-    vehicles: Sequence[jaxhump.Vehicle] = dataclasses.field(
+    vehicles: Sequence[jaxhump.AbstractVehicleModel] = dataclasses.field(
         default_factory=lambda: (jaxhump.Vehicle(),))
     road: jaxhump.Street = dataclasses.field(
         default_factory=lambda: jaxhump.Street.seed(h=0.03, A=0.0))
@@ -183,8 +184,13 @@ class DesignProblem(AbstractDesignProblem):
         check_real("smoothing", self.smoothing, lo=0.0, lo_open=True, unit="m/s")
         check_real("band_threshold", self.band_threshold, lo=0.0, lo_open=True, unit="m/s^2")
         vehicles = tuple(self.vehicles)
-        if not vehicles or not all(isinstance(v, jaxhump.Vehicle) for v in vehicles):
-            raise TypeError("vehicles must be a non-empty sequence of jaxhump.Vehicle")
+        if not vehicles or not all(isinstance(v, jaxhump.AbstractVehicleModel)
+                                   for v in vehicles):
+            raise TypeError("vehicles must be a non-empty sequence of vehicle models "
+                            "(jaxhump.Vehicle, jaxhump.QuarterCar, ...)")
+        if len({type(v) for v in vehicles}) > 1:
+            raise TypeError(f"vehicles must all be of one model (their solves are vmapped "
+                            f"together), got {sorted({type(v).__name__ for v in vehicles})}")
         object.__setattr__(self, "vehicles", vehicles)
         if not (isinstance(self.road, jaxhump.Street) and self.road.seed_layout() is not None):
             raise TypeError(f"road must be the seed's road (jaxhump.Street.seed), got "
@@ -260,6 +266,11 @@ class DesignProblem(AbstractDesignProblem):
             lo, hi = self.bounds[name]
             check_real(f"layout {name}", layout[name], lo=lo, hi=hi, unit=VARIABLES[name])
         return np.array([float(layout[k]) for k in self.names])
+
+    @property
+    def rest_state(self):
+        """The fleet's state at rest (its model's static equilibrium), shape (n_states,)."""
+        return jnp.zeros(self.vehicles[0].n_states)
 
     @property
     def n_steps(self) -> int:
@@ -358,8 +369,8 @@ def from_box(x, lo, hi, margin: float = 1e-9):
     return jnp.asarray(np.log(p) - np.log1p(-p))
 
 
-def stack_vehicles(vehicles) -> jaxhump.Vehicle:
-    """The fleet as one `Vehicle` whose fields have a leading axis (for vmap)."""
+def stack_vehicles(vehicles) -> jaxhump.AbstractVehicleModel:
+    """The fleet (of one model) as one vehicle whose fields have a leading axis (for vmap)."""
     return jax.tree.map(lambda *leaves: jnp.stack(leaves), *vehicles)
 
 

@@ -92,7 +92,7 @@ def _scan_fn(problem: DesignProblem):
     def one(x, vehicle, speed_ms, phase, options):
         t_on = problem.t_on + phase * x[0] / speed_ms
         road = problem.road_for(x, t_on, exact=True)
-        res = jaxhump.solve(vehicle, road, speed_ms, jnp.zeros(8), 0.0, ts[-1], ts, options)
+        res = jaxhump.solve(vehicle, road, speed_ms, problem.rest_state, 0.0, ts[-1], ts, options)
         m = metric.fn(jaxhump.Record(res.ys, res.body_acc, res.pitch_acc, window, dt))
         return m, res.ok & jnp.isfinite(m)
 
@@ -252,7 +252,7 @@ def largest_lyapunov(problem: DesignProblem, x, speeds_kmh, *, t_end: float = 8.
                                  speed=jnp.asarray(v * KMH_TO_MS),
                                  smoothing=float(problem.smoothing))
         lam = jaxhump.lyapunov_exponents(
-            jaxhump.vector_field, jnp.zeros(8), args, t_end=t_end, t_transient=t_transient,
+            jaxhump.vector_field, problem.rest_state, args, t_end=t_end, t_transient=t_transient,
             k=1, renorm_interval=0.1, options=options,
         )
         out.append(float(lam[0]))

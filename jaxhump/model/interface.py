@@ -11,9 +11,10 @@ The conventions every model keeps, so that the metrics read any model's results 
 - the state is measured from the static equilibrium on a flat road (`y = 0` is at rest);
 - its first two entries are the body's heave (m, positive up) and its rate (m/s), so a
   result's body acceleration is `dy[1]`;
-- the road enters through `args.road.wheel_inputs(t, args.speed, self.wheelbase)`: the
-  heights under the front wheel and under the wheel `wheelbase` metres behind it, with
-  their rates (a single-axle model has `wheelbase = 0` and reads the first pair).
+- the road enters through `args.road.inputs_at(t, args.speed, *self.wheel_offsets)`: the
+  heights under each wheel, placed along the road behind the front wheel and across it
+  from the centre line, with their rates; `args.road.wheel_inputs(t, args.speed,
+  self.wheelbase)` is the same for the front wheel and one `wheelbase` behind it.
 """
 
 from __future__ import annotations
@@ -49,6 +50,14 @@ class AbstractVehicleModel(eqx.Module):
         """`dy/dt` at time `t` (s) and state `y` (n_states,), for `args` a
         `jaxhump.ModelArgs` (this model, the road, the speed in m/s, the smoothing and the
         springs' power forms). The diffrax signature, through `jaxhump.vector_field`."""
+
+    @property
+    def wheel_offsets(self) -> tuple[tuple, tuple]:
+        """Where the wheels meet the road: `(along, across)`, each wheel's distance behind
+        the front wheel and left of the centre line, m; what the road is asked under
+        (`AbstractRoad.inputs_at`). Default: the front wheel and, for a wheelbase, one at
+        its end, both on the centre line."""
+        return (0.0, self.wheelbase), (0.0, 0.0)
 
     @property
     def n_states(self) -> int:

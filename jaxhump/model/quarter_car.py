@@ -10,8 +10,7 @@ equilibrium; the springs are linear, so gravity and the static deflections cance
 
 with `c = c_su` in tension (`Ddot_s >= 0`) and `c_sd` in compression, smoothed as the
 half-vehicle's dampers are (`tanh` over `smoothing` m/s). The tyre stays in contact (it can
-pull). It reads the road under the front wheel of `AbstractRoad.wheel_inputs` (its
-wheelbase is 0).
+pull). It reads the road under its one wheel (`AbstractRoad.inputs_at`).
 """
 
 from __future__ import annotations
@@ -110,9 +109,14 @@ class QuarterCar(AbstractVehicleModel):
         """`xdot_b - xdot_w`, m/s: the damper's velocity, positive in tension."""
         return y[..., 1] - y[..., 3]
 
+    @property
+    def wheel_offsets(self) -> tuple[tuple, tuple]:
+        """One wheel, at the front, on the centre line."""
+        return (0.0,), (0.0,)
+
     def vector_field(self, t, y, args):
         """`dy/dt` (4,) at time `t` (s) and state `y` (4,) (the module's equations)."""
-        z, zdot, _, _ = args.road.wheel_inputs(t, args.speed, self.wheelbase)
+        z, zdot = (u[..., 0] for u in args.road.inputs_at(t, args.speed, *self.wheel_offsets))
         x_b, xd_b, x_w, xd_w = (y[..., i] for i in range(4))
         f_s = self.k_s * (x_b - x_w) + _damper(self.c_su, self.c_sd, self._suspension_rate(y),
                                                args.smoothing)

@@ -167,8 +167,10 @@ def simulate(
             f"speed_kmh must be one speed (a scalar), got shape {np.shape(speed_kmh)}; "
             f"use jax.vmap over simulate for several speeds"
         )
-    check_real("t_end", t_end, unit="s")
-    check_real("t0", t0, hi=float(t_end) if not is_traced(t_end) else None, hi_open=True, unit="s")
+    # t_end is named against t0 (the user's number is t_end; t0 mostly keeps its default).
+    check_real("t0", t0, unit="s")
+    check_real("t_end", t_end, lo=float(t0) if not is_traced(t0) else None, lo_open=True,
+               unit="s", note=" (after t0)")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
     options = solver_options(options, solver=solver, rtol=rtol, atol=atol, dt=dt,
                              max_steps=max_steps, smoothing=smoothing, adjoint=adjoint,

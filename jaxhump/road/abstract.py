@@ -12,6 +12,7 @@ import dataclasses
 import math
 
 import equinox as eqx
+import jax.numpy as jnp
 
 __all__ = ["AbstractRoad", "hump_count_bound"]
 
@@ -54,6 +55,31 @@ class AbstractRoad(eqx.Module):
         Returns:
             `(x_fd, xdot_fd, x_rd, xdot_rd)` in m and m/s.
         """
+
+    def inputs_at(self, t, speed, along, across=None):
+        """Road displacement and its exact time derivative under any set of wheels.
+
+        Args:
+            t: time, s.
+            speed: forward speed, m/s.
+            along: each wheel's distance behind the front wheel, m, a sequence of `n`
+                (the front wheel 0).
+            across: each wheel's distance left of the vehicle's centre line, m, or None
+                (on it); a road without lateral extent (full-width humps) reads none.
+
+        Returns:
+            `(z, zdot)`, m and m/s, shapes `t.shape + (n,)`. The default serves one wheel or
+            two (the front one and one `along[-1]` behind it) from `wheel_inputs`; a road
+            for more wheels overrides it.
+        """
+        del across
+        z_f, zd_f, z_r, zd_r = self.wheel_inputs(t, speed, along[-1])
+        if len(along) == 1:
+            return z_f[..., None], zd_f[..., None]
+        if len(along) == 2:
+            return jnp.stack([z_f, z_r], axis=-1), jnp.stack([zd_f, zd_r], axis=-1)
+        raise TypeError(f"{type(self).__name__} gives the inputs of two wheels "
+                        f"(wheel_inputs); {len(along)} wheels need its inputs_at")
 
     @abc.abstractmethod
     def kink_times(self, speed, wheelbase, t0, t1, max_humps: int):

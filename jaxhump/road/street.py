@@ -59,6 +59,19 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+def _humps(x):
+    # A list of humps is a sequence of them too; held as a tuple (a static structure).
+    return tuple(x) if isinstance(x, list) else x
+
+
+def _f_positions(x):
+    # A value that is not an array of numbers is kept for `__check_init__` to name.
+    try:
+        return jnp.asarray(x, dtype=float)
+    except (TypeError, ValueError):
+        return x
+
+
 def _f_or_none(x):
     # Like the parameter modules' fields: a bad value is kept for `check_real` to name.
     return None if x is None else to_real(x)
@@ -297,8 +310,8 @@ class Street(AbstractRoad):
         >>> res = jaxhump.simulate(jaxhump.Vehicle(), street, 20.0, 5.0)   # doctest: +SKIP
     """
 
-    humps: tuple
-    positions: Float[Array, " n"] = eqx.field(converter=_f)
+    humps: tuple = eqx.field(converter=_humps)
+    positions: Float[Array, " n"] = eqx.field(converter=_f_positions)
     speed_profile: SpeedProfile | None = None
     enveloping: AbstractEnveloping | None = None
     t_on: Float[Array, ""] = eqx.field(default=0.0, converter=_f)
@@ -320,6 +333,9 @@ class Street(AbstractRoad):
                     f"Street.humps[{i}] must be a hump profile (RoundTop, Sinusoidal, FlatTop, "
                     f"Trapezoid, RumbleBars), got {type(hump).__name__}"
                 )
+        if not hasattr(self.positions, "shape"):
+            raise ValueError(f"Street.positions = {self.positions!r} is not an array of "
+                             f"numbers (accepted: one start per hump, m)")
         if self.positions.shape != (len(self.humps),):
             raise ValueError(
                 f"Street.positions must have shape ({len(self.humps)},), one per hump, got "
@@ -742,6 +758,20 @@ class Street(AbstractRoad):
         z_f, dz_f = self.height(p_f)
         z_r, dz_r = self.height(p_r)
         return z_f, v * dz_f, z_r, v * dz_r
+
+    def inputs_at(self, t, speed, along, across=None):
+        """Road displacement and its exact time derivative under wheels `along` m behind
+        the front one (`AbstractRoad.inputs_at`); the street's humps span its width, so
+        `across` is not read. Shapes `t.shape + (n,)`; the front and rear entries are
+        `wheel_inputs`'s to the bit."""
+        del across
+        p_f, _, v = self.wheel_positions(t, speed, 0.0)
+        zs, zds = [], []
+        for offset in along:
+            z, dz = self.height(p_f - self._rear_shift(offset))
+            zs.append(z)
+            zds.append(v * dz)
+        return jnp.stack(zs, axis=-1), jnp.stack(zds, axis=-1)
 
     @property
     def has_kinks(self) -> bool:
