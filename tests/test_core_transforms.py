@@ -131,8 +131,9 @@ def no_compile(monkeypatch):
 
 
 SIM_CASES = [
-    (dict(speed_kmh=-5.0), r"speed_kmh = -5 km/h is outside the accepted range \(0, inf\)"),
-    (dict(speed_kmh=0.0), r"speed_kmh = 0 km/h .*\(0, inf\)"),
+    (dict(speed_kmh=-5.0), r"speed_kmh = -5 km/h is outside the accepted range \(0, 500\]"),
+    (dict(speed_kmh=0.0), r"speed_kmh = 0 km/h .*\(0, 500\]"),
+    (dict(speed_kmh=501.0), r"speed_kmh = 501 km/h .*\(0, 500\]"),
     (dict(speed_kmh=float("nan")), r"speed_kmh = nan"),
     (dict(speed_kmh=float("inf")), r"speed_kmh = inf"),
     (dict(speed_kmh=np.array([50.0, 60.0])), r"speed_kmh must be one speed .* shape \(2,\)"),

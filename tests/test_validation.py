@@ -12,6 +12,7 @@ empty comfort windows, batches of vehicles, and the command line's `KEY=VALUE` p
 from __future__ import annotations
 
 import argparse
+import contextlib
 import dataclasses
 import math
 import re
@@ -385,7 +386,7 @@ def test_check_speeds_names_the_first_bad_entry(speeds, data):
 
 
 @pytest.mark.parametrize("speeds, words", [
-    (50.0, "must be a 1-D array of finite speeds > 0 km/h, strictly increasing; got the "
+    (50.0, "must be a 1-D array of finite speeds in (0, 500] km/h, strictly increasing; got the "
            "scalar 50"),
     ([[40.0, 50.0]], "got shape (1, 2)"),
     ([], "is empty"),
@@ -607,3 +608,26 @@ def test_cli_reports_one_line_and_exit_2(capsys, extra, words):
         assert rc == 2 and not any(Path(tmp).iterdir())
     err = capsys.readouterr().err
     assert err.count("\n") == 1 and words in err and "Traceback" not in err
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda: jaxhump.simulate(VEH, ROAD, 30.0, 1e7),
+     "simulate would record 1e+10 samples"),
+    (lambda: jaxhump.simulate(VEH, ROAD, 30.0, 1.0, dt_save=1e-12),
+     "simulate would record 1e+12 samples"),
+    (lambda: jaxhump.simulate(VEH, ROAD, 1e9, 1.0),
+     "speed_kmh = 1e+09 km/h is outside the accepted range (0, 500] km/h"),
+    (lambda: jaxhump.scan_speeds(VEH, ROAD, [30.0, 40.0], t_end=1e10),
+     "scan_speeds would record 2.22e+11 samples"),
+    (lambda: jaxhump.comfort_vs_speed(VEH, ROAD, [30.0], n_humps=3,
+                                      dt_save=1e-12), "comfort_vs_speed would record"),
+    (lambda: jaxhump.Street.equally_spaced(jaxhump.RoundTop(), 10**6, 20.0),
+     "n_humps = 1000000 humps is outside the accepted range [1, 1000]"),
+    (lambda: jaxhump.Street.seed(h=5.0), "Street.seed h = 5 m is outside the accepted range"),
+])
+def test_work_that_cannot_fit_is_refused_with_its_estimate_before_any_work(call, words):
+    # Before any compilation, but for the passage's estimate: it needs the road's exit time.
+    guard = contextlib.nullcontext() if "comfort" in words else no_compilation()
+    with guard, pytest.raises(ValueError) as err:
+        call()
+    assert words in str(err.value) and "\n" not in str(err.value)

@@ -53,7 +53,14 @@ import jax.numpy as jnp
 import numpy as np
 
 from ..comfort.metrics import SPEED_ATTRS, metric_attrs, settings_attrs
-from ..core.validation import KMH_TO_MS, check_int, check_real, check_speeds, on_host
+from ..core.validation import (
+    KMH_TO_MS,
+    check_int,
+    check_real,
+    check_record_size,
+    check_speeds,
+    on_host,
+)
 from ..model.interface import AbstractVehicleModel
 from ..model.vector_field import ModelArgs, vector_field
 from ..numerics.batch import map_chunked, report_failures
@@ -417,12 +424,15 @@ def scan_speeds(
     if lyapunov:
         _check_lyapunov_options(lyapunov_options or {})
     # The set-up reads the host copies; the chunks take the vehicle and road as given.
-    x0s, x0_kind = _resolve_x0(host_vehicle, x0, speeds.size)
-
     # The protocol, per speed, in whole hump periods locked to the road.
     v_ms = speeds * KMH_TO_MS
     m_first, t_first, period, counts = _strobe_protocol(host_road, v_ms, t_transient, t_end,
                                                         n_points)
+    # Every speed keeps as many Poincare points as the longest record (padded).
+    check_record_size("scan_speeds", float(np.max(counts)) * speeds.size,
+                      host_vehicle.n_states,
+                      "shorten t_end, raise t_transient, give n_points or fewer speeds")
+    x0s, x0_kind = _resolve_x0(host_vehicle, x0, speeds.size)
     if np.any(counts < 2):
         bad = speeds[counts < 2]
         raise ValueError(

@@ -26,7 +26,14 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..core.validation import KMH_TO_MS, check_int, check_real, check_speeds
+from ..core.validation import (
+    KMH_TO_MS,
+    SPEED_MAX_KMH,
+    check_int,
+    check_real,
+    check_record_size,
+    check_speeds,
+)
 from ..model.vehicle import Vehicle
 from ..numerics.batch import map_chunked, report_failures
 from ..numerics.simulate import SimulationResult, check_model, simulate, solver_options
@@ -110,6 +117,8 @@ def record_times(road, vehicle, speed_ms, t_settle, dt_save, what):
     if not np.isfinite(float(t_out)):
         raise ValueError(f"{what} needs a road that ends: the last wheel never leaves it")
     t_end = float(t_out) + float(t_settle)
+    check_record_size(what, t_end / float(dt_save) + 1, vehicle.n_states + 2,
+                      "raise dt_save, shorten the road or drive faster")
     steps = math.ceil(t_end / dt_save)
     return jnp.arange(steps + 1, dtype=float) * dt_save
 
@@ -195,7 +204,7 @@ def passage(
         >>> float(jaxhump.rms(a, where=p.window("passage"))) > 0
         True
     """
-    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
     check_real("t_settle", t_settle, lo=0.0, unit="s")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
     check_model(vehicle, road)

@@ -26,7 +26,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..core.validation import KMH_TO_MS, check_real
+from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real
 from ..numerics.simulate import SimulationResult
 from ..road.abstract import AbstractRoad
 from .comfort import seat_acceleration
@@ -81,7 +81,7 @@ def crossing_windows(street: AbstractRoad, speed_kmh, wheelbase, *, before: floa
         >>> [round(float(t), 2) for t in w[0]]                   # 10 m at 10 m/s, ...
         [0.5, 2.62]
     """
-    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
     check_real("before", before, lo=0.0, unit="s")
     check_real("after", after, lo=0.0, unit="s")
     if not isinstance(street, AbstractRoad):

@@ -28,6 +28,7 @@ import numpy as np
 __all__ = [
     "check_int",
     "check_real",
+    "check_record_size",
     "check_solver_options",
     "check_speeds",
     "is_traced",
@@ -35,10 +36,37 @@ __all__ = [
     "to_real",
     "to_static_real",
     "KMH_TO_MS",
+    "MAX_RECORD_BYTES",
+    "SPEED_MAX_KMH",
 ]
 
 #: One km/h in m/s. Speeds are km/h at the user-facing API and m/s inside.
 KMH_TO_MS = 1000.0 / 3600.0
+
+#: The fastest speed accepted anywhere, km/h: above any road vehicle's (the record for a
+#: production car is about 490 km/h); larger numbers are typing errors, not studies.
+SPEED_MAX_KMH = 500.0
+
+#: The most a record of samples may hold, bytes (the result and its copies must fit in a
+#: machine's memory with room to spare).
+MAX_RECORD_BYTES = 2 * 1024**3
+
+
+def check_record_size(what: str, n_samples: float, n_values: int, hint: str) -> None:
+    """Refuse, before any work, a record of `n_samples` samples of `n_values` float64 values
+    larger than `MAX_RECORD_BYTES`, with the estimate and what to change (`hint`).
+
+    Example:
+        >>> from jaxhump.core.validation import check_record_size
+        >>> check_record_size("simulate", 1e10, 8, "raise dt_save")  # doctest: +ELLIPSIS
+        Traceback (most recent call last):
+        ValueError: simulate would record 1e+10 samples of 8 values (6.4e+11 bytes), more ...
+    """
+    n_bytes = float(n_samples) * float(n_values) * 8.0
+    if not n_bytes <= MAX_RECORD_BYTES:
+        raise ValueError(f"{what} would record {float(n_samples):.3g} samples of {n_values} "
+                         f"values ({n_bytes:.2g} bytes), more than the "
+                         f"{MAX_RECORD_BYTES:.2g} bytes a record may hold: {hint}")
 
 # A refused value is shown by its repr, cut to this many characters.
 _MAX_SHOWN = 60
@@ -293,9 +321,10 @@ def check_speeds(name: str, speeds_kmh, *, min_size: int = 1) -> np.ndarray:
         >>> from jaxhump.core.validation import check_speeds
         >>> check_speeds("speeds_kmh", [40, 50, -1])
         Traceback (most recent call last):
-        ValueError: speeds_kmh = -1 km/h at index 2 is outside the accepted range (0, inf) km/h
+        ValueError: speeds_kmh = -1 km/h at index 2 is outside the accepted range (0, 500] km/h
     """
-    accepted = "a 1-D array of finite speeds > 0 km/h, strictly increasing"
+    accepted = (f"a 1-D array of finite speeds in (0, {SPEED_MAX_KMH:g}] km/h, strictly "
+                f"increasing")
     if is_traced(speeds_kmh):
         raise ValueError(f"{name} must be concrete speeds, not traced values ({accepted})")
     problem = _type_problem(speeds_kmh)
@@ -309,11 +338,12 @@ def check_speeds(name: str, speeds_kmh, *, min_size: int = 1) -> np.ndarray:
         if arr.size == 0:
             raise ValueError(f"{name} is empty; give a non-empty 1-D array of speeds in km/h")
         raise ValueError(f"{name} has {arr.size} speed(s); at least {min_size} are needed")
-    bad = ~np.isfinite(arr) | (arr <= 0.0)
+    bad = ~np.isfinite(arr) | (arr <= 0.0) | (arr > SPEED_MAX_KMH)
     if bad.any():
         i = int(np.argmax(bad))
         raise ValueError(
-            f"{name} = {arr[i]:g} km/h at index {i} is outside the accepted range (0, inf) km/h"
+            f"{name} = {arr[i]:g} km/h at index {i} is outside the accepted range "
+            f"(0, {SPEED_MAX_KMH:g}] km/h"
         )
     steps = np.flatnonzero(np.diff(arr) <= 0.0)
     if steps.size:

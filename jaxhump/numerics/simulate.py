@@ -10,7 +10,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ..core.validation import KMH_TO_MS, check_real, is_traced
+from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real, check_record_size, is_traced
 from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
 from .solve import (
@@ -161,7 +161,7 @@ def simulate(
         >>> res.ys.shape
         (2001, 8)
     """
-    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
     if not is_traced(speed_kmh) and np.ndim(speed_kmh) != 0:
         raise ValueError(
             f"speed_kmh must be one speed (a scalar), got shape {np.shape(speed_kmh)}; "
@@ -172,10 +172,13 @@ def simulate(
     check_real("t_end", t_end, lo=float(t0) if not is_traced(t0) else None, lo_open=True,
                unit="s", note=" (after t0)")
     check_real("dt_save", dt_save, lo=0.0, lo_open=True, unit="s")
+    check_model(vehicle, road)
+    if ts is None and not is_traced(t_end, t0):
+        check_record_size("simulate", (float(t_end) - float(t0)) / float(dt_save) + 1,
+                          vehicle.n_states + 2, "raise dt_save or shorten t_end")
     options = solver_options(options, solver=solver, rtol=rtol, atol=atol, dt=dt,
                              max_steps=max_steps, smoothing=smoothing, adjoint=adjoint,
                              max_humps=max_humps)
-    check_model(vehicle, road)
     y0 = initial_state(vehicle, x0)
     if ts is None:
         n = int(round((float(t_end) - float(t0)) / dt_save)) + 1

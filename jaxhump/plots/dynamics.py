@@ -174,10 +174,10 @@ def plot_motion_panel(vehicle, road, speed_kmh: float, *, t_end: float,
         >>> fig, res = jaxhump.plot_motion_panel(jaxhump.Vehicle(), jaxhump.Street.seed(), 47.6,
         ...                                      t_end=4.0, t_transient=2.0)
     """
-    from ..core.validation import KMH_TO_MS, check_int, check_real
+    from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_int, check_real
     from ..numerics.simulate import simulate
 
-    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, unit="km/h")
+    check_real("speed_kmh", speed_kmh, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
     check_real("t_end", t_end, lo=0.0, lo_open=True, unit="s")
     check_real("t_transient", t_transient, lo=0.0, hi=float(t_end), hi_open=True, unit="s")
     check_int("samples_per_period", samples_per_period, 4)

@@ -51,12 +51,23 @@ __all__ = ["SpeedProfile", "Street"]
 #: Zone entry time of a periodic street's passage when none is given, s (the seed's 2 s).
 T_ON_DEFAULT = 2.0
 
+#: The most humps a finite street may list: each is evaluated in the vector field, so the
+#: cost grows with their number (a long series of one pattern is `Street.periodic` with
+#: `n_periods`, evaluated once per step whatever its length).
+MAX_STREET_HUMPS = 1000
+
 #: Accepted speeds of a speed profile, km/h.
 SPEED_RANGE_KMH = (0.0, 250.0)
 
 
 def _f(x):
     return jnp.asarray(x, dtype=float)
+
+
+def _too_many(n: int, name: str = "Street.humps") -> str:
+    return (f"{name} = {n} humps is outside the accepted range [1, {MAX_STREET_HUMPS}] humps "
+            f"of a finite street (a long series of one pattern: Street.periodic with "
+            f"n_periods)")
 
 
 def _humps(x):
@@ -327,6 +338,8 @@ class Street(AbstractRoad):
             raise ValueError(
                 f"Street.humps must be a non-empty tuple of hump profiles, got {self.humps!r}"
             )
+        if len(self.humps) > MAX_STREET_HUMPS:
+            raise ValueError(_too_many(len(self.humps)))
         for i, hump in enumerate(self.humps):
             if not isinstance(hump, AbstractProfile):
                 raise TypeError(
@@ -490,6 +503,8 @@ class Street(AbstractRoad):
                 or n_humps < 1:
             raise ValueError(f"n_humps = {n_humps!r} is outside the accepted range: an integer "
                              f">= 1")
+        if n_humps > MAX_STREET_HUMPS:
+            raise ValueError(_too_many(int(n_humps), "n_humps"))
         check_real("spacing", spacing, lo=float(hump.length), unit="m")
         check_real("first_at", first_at, unit="m")
         positions = first_at + spacing * jnp.arange(n_humps, dtype=float)
