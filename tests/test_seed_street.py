@@ -136,21 +136,8 @@ def test_inputs_under_any_wheels_are_the_two_wheels_inputs_to_the_bit(road):
 
 
 def test_a_road_of_two_wheels_refuses_a_third_by_name():
-    class Two(jaxhump.AbstractRoad):
-        def height(self, p):
-            return jnp.zeros_like(p), jnp.zeros_like(p)
+    from test_solve import FlatRoad  # the least a road must implement: two wheels
 
-        def wheel_inputs(self, t, speed, wheelbase):
-            zero = jnp.zeros_like(jnp.asarray(t, dtype=float))
-            return zero, zero, zero, zero
-
-        def kink_times(self, speed, wheelbase, t0, t1, max_humps):
-            return jnp.zeros((0,))
-
-        @property
-        def has_kinks(self):
-            return False
-
-    assert Two().inputs_at(0.5, 3.0, (0.0,))[0].shape == (1,)
+    assert FlatRoad().inputs_at(0.5, 3.0, (0.0,))[0].shape == (1,)
     with pytest.raises(TypeError, match="3 wheels need its inputs_at"):
-        Two().inputs_at(0.5, 3.0, (0.0, 1.0, 2.0))
+        FlatRoad().inputs_at(0.5, 3.0, (0.0, 1.0, 2.0))

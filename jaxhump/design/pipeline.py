@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import abc
 import dataclasses
+import importlib
 import json
 import time
 from typing import TYPE_CHECKING, ClassVar
@@ -98,30 +99,39 @@ class AbstractDesignProblem(abc.ABC):
     def road_for(self, x, *args, **kwargs):
         """The road design vector `x` builds (traceable)."""
 
-    @abc.abstractmethod
+    #: The module of `jaxhump.design` that holds the problem's run: its functions
+    #: `check_run`, `verify_pair`, `summarise` and `draw`, which the methods below call (kept
+    #: beside the problem's other run code, and imported only when a run starts).
+    run_module: ClassVar[str]
+
+    def _run_function(self, name: str):
+        return getattr(importlib.import_module(f".{self.run_module}", __package__), name)
+
     def check_run(self, **options) -> dict:
         """Refuse bad run options by name (before any work); return what the run needs
         (the verification's speeds, ...)."""
+        return self._run_function("check_run")(self, **options)
 
     @abc.abstractmethod
     def objective(self):
         """The search's objective (`value_and_grad`, `to_u`, ...; see `search`)."""
 
-    @abc.abstractmethod
     def verify_pair(self, x0, x1, run: dict, *, progress: bool) -> tuple:
         """The exact verification of the initial and the optimised design vectors,
         `(before, after)`."""
+        return self._run_function("verify_pair")(self, x0, x1, run, progress)
 
-    @abc.abstractmethod
     def summarise(self, result: SearchResult, objective, before, after, run: dict) -> dict:
         """The problem's part of `design.json`: every key of the schema but
         `schema_version`, `kind`, `jaxhump_version` and `verification.wall_s`."""
+        return self._run_function("summarise")(self, result, objective, before, after, run)
 
-    @abc.abstractmethod
     def draw(self, result: SearchResult, objective, before, after, run: dict,
              summary: dict, path) -> dict:
         """Write the figures, `path(name)` giving each file's path; returns `{name: path}`
         of those the report shows, in order."""
+        return self._run_function("draw")(self, result, objective, before, after, run,
+                                          summary, path)
 
     def history_arrays(self, objective) -> dict:
         """Arrays `history.npz` holds beside the search history (default: the names)."""

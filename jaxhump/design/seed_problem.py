@@ -314,30 +314,12 @@ class DesignProblem(AbstractDesignProblem):
         """Unit of each design variable."""
         return {k: VARIABLES[k] for k in self.names}
 
-    def check_run(self, **options) -> dict:
-        from .seed_design import check_run
-
-        return check_run(self, **options)
+    run_module: ClassVar[str] = "seed_design"
 
     def objective(self):
         from .seed_objective import Objective
 
         return Objective(self)
-
-    def verify_pair(self, x0, x1, run, *, progress):
-        from .seed_design import verify_pair
-
-        return verify_pair(self, x0, x1, run, progress)
-
-    def summarise(self, result, objective, before, after, run) -> dict:
-        from .seed_design import summarise
-
-        return summarise(self, result, objective, before, after, run)
-
-    def draw(self, result, objective, before, after, run, summary, path) -> dict:
-        from .seed_design import draw
-
-        return draw(self, result, objective, before, after, run, summary, path)
 
     def road_for(self, x, t_on=None, *, exact: bool = False) -> jaxhump.Street:
         """The road of design vector `x` (traceable): the template with the layout applied.

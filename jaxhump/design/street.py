@@ -595,30 +595,12 @@ class StreetProblem(AbstractDesignProblem):
         """`street`: the road of design vector `x`."""
         return self.street(x, n_humps, enveloping=enveloping)
 
-    def check_run(self, *, step_kmh: float = 1.0) -> dict:
-        from .street_design import check_run
-
-        return check_run(self, step_kmh)
+    run_module: ClassVar[str] = "street_design"
 
     def objective(self):
         from .street_objective import StreetObjective
 
         return StreetObjective(self)
-
-    def verify_pair(self, x0, x1, run, *, progress):
-        from .street_design import verify_pair
-
-        return verify_pair(self, x0, x1, run, progress)
-
-    def summarise(self, result, objective, before, after, run) -> dict:
-        from .street_design import summarise
-
-        return summarise(self, result, objective, before, after, run)
-
-    def draw(self, result, objective, before, after, run, summary, path) -> dict:
-        from .street_design import draw
-
-        return draw(self, result, objective, before, after, run, summary, path)
 
     def history_arrays(self, objective) -> dict:
         return {"names": np.array(self.names),

@@ -117,7 +117,7 @@ def _verdict(problem, rows, street_rows) -> str:
     return (f"{n - len(unmet)} of {n} requirements are met; NOT met: " + "; ".join(unmet))
 
 
-def check_run(problem: StreetProblem, step_kmh: float) -> dict:
+def check_run(problem: StreetProblem, *, step_kmh: float = 1.0) -> dict:
     """The verification's speeds for `step_kmh` (km/h), refused by name when too many."""
     speeds = verification_speeds(problem, step_kmh)
     if speeds.size > 2000:
