@@ -141,3 +141,14 @@ def test_a_road_of_two_wheels_refuses_a_third_by_name():
     assert FlatRoad().inputs_at(0.5, 3.0, (0.0,))[0].shape == (1,)
     with pytest.raises(TypeError, match="3 wheels need its inputs_at"):
         FlatRoad().inputs_at(0.5, 3.0, (0.0, 1.0, 2.0))
+
+
+def test_replacing_a_field_of_the_former_class_names_the_new_spelling():
+    import dataclasses
+
+    road = jaxhump.Street.seed()
+    with pytest.raises(TypeError, match=r"street\.with_seed_layout\(s1=\.\.\.\)"):
+        dataclasses.replace(road, s1=0.4)
+    with pytest.raises(TypeError, match="n_periods"):
+        dataclasses.replace(road, n_humps=3)
+    assert float(dataclasses.replace(road, t_on=1.5).t_on) == 1.5

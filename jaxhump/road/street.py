@@ -64,6 +64,15 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
+# How to set, on a street, a field of the seed's road from before it was one.
+_SEED_REPLACEMENTS = {
+    **{k: f"set it with street.with_seed_layout({k}=...)" for k in ("s1", "s2", "h", "A",
+                                                                      "sigma")},
+    "n_humps": "its zone's count is n_periods (or street.for_passage(n_humps=...))",
+    "corner_width": "build it with Street.seed(corner_width=...)",
+}
+
+
 def _too_many(n: int, name: str = "Street.humps") -> str:
     return (f"{name} = {n} humps is outside the accepted range [1, {MAX_STREET_HUMPS}] humps "
             f"of a finite street (a long series of one pattern: Street.periodic with "
@@ -330,6 +339,24 @@ class Street(AbstractRoad):
     n_periods: Float[Array, ""] | None = eqx.field(default=None, converter=_f_or_none)
     roughness: Roughness | None = None
     rear_wheel: Literal["lag", "seed"] = eqx.field(default="lag", static=True)
+
+    def __init__(self, humps, positions, speed_profile=None, enveloping=None, t_on=0.0,
+                 period_length=None, n_periods=None, roughness=None, rear_wheel="lag",
+                 **former):
+        if former:  # `dataclasses.replace(road, s1=...)` of code written for the seed's class
+            name = sorted(former)[0]
+            how = _SEED_REPLACEMENTS.get(name)
+            raise TypeError(f"Street has no field {name!r}" + (
+                f": the seed's road is a Street (Street.seed); {how}" if how else ""))
+        self.humps = humps
+        self.positions = positions
+        self.speed_profile = speed_profile
+        self.enveloping = enveloping
+        self.t_on = t_on
+        self.period_length = period_length
+        self.n_periods = n_periods
+        self.roughness = roughness
+        self.rear_wheel = rear_wheel
 
     def __check_init__(self):
         if isinstance(self.humps, AbstractProfile):
