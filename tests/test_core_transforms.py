@@ -192,7 +192,8 @@ def test_step_limit_raises_solver_error():
 
 def test_diverging_fixed_step_raises_solver_error():
     # RK4 with a step far beyond its stability limit for the 4.9 Hz wheel hop.
-    with pytest.raises(jaxhump.SolverError, match="non-finite at 54 km/h"):
+    with pytest.raises(jaxhump.SolverError,
+                       match="non-finite or left any physical bound .* at 54 km/h"):
         jaxhump.simulate(VEH, ROAD, 54.0, 20.0, dt=0.3, dt_save=0.3)
 
 

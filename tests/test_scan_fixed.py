@@ -169,7 +169,7 @@ def test_a_diverging_integration_is_reported():
     veh = jaxhump.Vehicle()
     road = jaxhump.Street.periodic(jaxhump.RoundTop(), 60.0)
     kw = dict(t_end=25.0, samples_per_period=1, progress=False, classify=False)
-    with pytest.raises(jaxhump.SolverError, match="non-finite .fixed steps.*smaller dt"):
+    with pytest.raises(jaxhump.SolverError, match="non-finite or left any physical bound .fixed steps.*smaller dt"):
         jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5), **kw)
     with pytest.warns(UserWarning):
         ds = jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5),

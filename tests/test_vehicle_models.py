@@ -185,3 +185,33 @@ def test_scan_params_names_a_model_it_cannot_rebuild():
 
     with pytest.raises(ValueError, match="this scan was of a Tricycle"):
         jaxhump.scan_params(xr.Dataset(attrs={"vehicle_model": "Tricycle"}))
+
+
+class _Runaway(jaxhump.AbstractVehicleModel):
+    """A body whose heave grows tenfold in a quarter of a second: a diverged run."""
+
+    rate: float = 9.2
+
+    @property
+    def state_names(self):
+        return ("x_b", "xdot_b")
+
+    @property
+    def wheelbase(self):
+        return 0.0
+
+    def vector_field(self, t, y, args):
+        return self.rate * y
+
+
+def test_a_run_that_leaves_any_physical_bound_is_reported_failed_not_returned():
+    # From 0.1 m the state grows past 1 km (1e5 m) and stays finite: as a run with a fixed
+    # step too long for its model does.
+    for opts in ({}, {"dt": 1e-3}):  # adaptive steps and fixed ones
+        with pytest.raises(jaxhump.SolverError, match="left any physical bound"):
+            jaxhump.simulate(_Runaway(), jaxhump.Street.seed(), 36.0, 1.5, x0=[0.1, 0.0],
+                             **opts)
+    # Below the bound the same model runs and is returned.
+    res = jaxhump.simulate(_Runaway(), jaxhump.Street.seed(), 36.0, 0.3, x0=[0.1, 0.0])
+    assert bool(res.ok) and float(res.ys[-1, 0]) == pytest.approx(0.1 * np.exp(9.2 * 0.3),
+                                                                  rel=1e-6)

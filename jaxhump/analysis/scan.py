@@ -468,7 +468,7 @@ def scan_speeds(
             return (np.asarray(points)[:, :n_record + 1], *rest)
 
         columns = [v_ms, x0s, m_first, counts.astype(float), k_start]
-        what = "the state became non-finite (fixed steps)"
+        what = "the state became non-finite or left any physical bound (fixed steps)"
         hint = "use a smaller dt, adaptive steps (dt=None) or pass on_failure='nan'"
     else:
         n_transient = int(np.max(np.ceil(t_first / period - 1e-9))) \

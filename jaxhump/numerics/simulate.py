@@ -14,6 +14,7 @@ from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real, check_record
 from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
 from .solve import (
+    STATE_BOUND,
     TRACED_MAX_HUMPS,
     SimulationResult,
     SolverError,
@@ -93,14 +94,16 @@ def raise_if_failed(result: SimulationResult, speed_kmh, max_steps: int, traced:
             result.ys, result.result != diffrax.RESULTS.successful,
             "jaxhump.simulate: the solver failed (step limit reached or step size collapsed)",
         )
-        ys = eqx.error_if(ys, ~result.ok, "jaxhump.simulate: the state became non-finite")
+        ys = eqx.error_if(ys, ~result.ok, "jaxhump.simulate: the state became non-finite or "
+                                          "left any physical bound (diverged)")
         return eqx.tree_at(lambda r: r.ys, result, ys)
     if result.result != diffrax.RESULTS.successful:
         raise SolverError(describe_failure(result.result, float(speed_kmh), max_steps))
     if not bool(result.ok):
         raise SolverError(
-            f"the state became non-finite at {float(speed_kmh):g} km/h "
-            f"(the model diverged; try a smaller dt or adaptive steps)"
+            f"the state became non-finite or left any physical bound (|state| > "
+            f"{STATE_BOUND:g} in SI units) at {float(speed_kmh):g} km/h (the model diverged; "
+            f"try a smaller dt or adaptive steps)"
         )
     return result
 
