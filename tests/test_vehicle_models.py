@@ -187,18 +187,11 @@ def test_scan_params_names_a_model_it_cannot_rebuild():
         jaxhump.scan_params(xr.Dataset(attrs={"vehicle_model": "Tricycle"}))
 
 
-class _Runaway(jaxhump.AbstractVehicleModel):
-    """A body whose heave grows tenfold in a quarter of a second: a diverged run."""
+class _Runaway(_NoField):
+    """A body whose heave grows tenfold in a quarter of a second: a diverged run (the
+    two-state model above, given a vector field)."""
 
     rate: float = 9.2
-
-    @property
-    def state_names(self):
-        return ("x_b", "xdot_b")
-
-    @property
-    def wheelbase(self):
-        return 0.0
 
     def vector_field(self, t, y, args):
         return self.rate * y

@@ -283,6 +283,28 @@ def step_function(objective, opt: optax.GradientTransformation, starts: int | No
     return one
 
 
+def check_search_options(*, starts: int = 1, steps: int = 60, inner: int = 10,
+                         learning_rate: float = 0.1, rho: float = 10.0, growth: float = 5.0,
+                         rho_max: float = 1e4, tol: float = 1e-3, seed: int = 0,
+                         screen: int = 0) -> None:
+    """Refuse `search`'s settings by name when out of range, before any work (defaults as
+    `search`'s for a `StreetProblem`)."""
+    check_int("starts", starts, 1)
+    check_int("steps", steps, 0)
+    check_int("inner", inner, 1)
+    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
+    check_real("rho", rho, lo=0.0, lo_open=True)
+    check_real("growth", growth, lo=1.0)
+    check_real("rho_max", rho_max, lo=float(rho))
+    check_real("tol", tol, lo=0.0, lo_open=True)
+    check_int("seed", seed, 0)
+    check_int("screen", screen, 0)
+    if screen and starts < 2:
+        raise ValueError(f"screen = {screen} needs starts >= 2 (the first start is the initial "
+                         f"design, the others the best screened ones), got starts = {starts}; "
+                         f"give screen = 0 for a local search from the initial design")
+
+
 def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 10,
            learning_rate: float | None = None, rho: float = 10.0, growth: float = 5.0,
            rho_max: float = 1e4, tol: float = 1e-3, seed: int = 0, screen: int = 0,
@@ -330,19 +352,9 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
     make_objective, defaults, label = _kind(problem, objective)
     starts = defaults["starts"] if starts is None else starts
     learning_rate = defaults["learning_rate"] if learning_rate is None else learning_rate
-    check_int("starts", starts, 1)
-    check_int("steps", steps, 0)
-    check_int("inner", inner, 1)
-    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
-    check_real("rho", rho, lo=0.0, lo_open=True)
-    check_real("growth", growth, lo=1.0)
-    check_real("rho_max", rho_max, lo=float(rho))
-    check_real("tol", tol, lo=0.0, lo_open=True)
-    check_int("screen", screen, 0)
-    if screen and starts < 2:
-        raise ValueError(f"screen = {screen} needs starts >= 2 (the first start is the initial "
-                         f"design, the others the best screened ones), got starts = {starts}; "
-                         f"give screen = 0 for a local search from the initial design")
+    check_search_options(starts=starts, steps=steps, inner=inner, learning_rate=learning_rate,
+                         rho=rho, growth=growth, rho_max=rho_max, tol=tol, seed=seed,
+                         screen=screen)
     t0 = time.perf_counter()
     obj = objective if objective is not None else make_objective(problem)
     lo, hi = (np.asarray(b) for b in (obj.lo, obj.hi))

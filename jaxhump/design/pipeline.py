@@ -44,7 +44,6 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 import jaxhump
-from jaxhump import check_int, check_real
 
 if TYPE_CHECKING:  # the search imports the problems, which import this module
     from .multistart import SearchResult
@@ -173,7 +172,9 @@ def run_design(problem: AbstractDesignProblem, out_dir, *, search_options: dict,
     if not isinstance(problem, AbstractDesignProblem):
         raise TypeError(f"problem must be a design problem (jaxhump.design.DesignProblem, "
                         f"jaxhump.design.StreetProblem), got {type(problem).__name__}")
-    _check_search(search_options)
+    from .multistart import check_search_options
+
+    check_search_options(**search_options)
     run = problem.check_run(**run_options)
     outs = jaxhump.OutputSet(out_dir, problem.files, kind=problem.output_kind,
                              option=out_option)
@@ -181,14 +182,6 @@ def run_design(problem: AbstractDesignProblem, out_dir, *, search_options: dict,
         design = _run(problem, outs, search_options, run, progress)
     design.files = list(outs.files)
     return design
-
-
-def _check_search(options: dict) -> None:
-    for name, lo in (("starts", 1), ("steps", 0), ("inner", 1), ("screen", 0), ("seed", 0)):
-        if name in options:
-            check_int(name, options[name], lo)
-    if "learning_rate" in options:
-        check_real("learning_rate", options["learning_rate"], lo=0.0, lo_open=True)
 
 
 def _run(problem, outs, search_options, run, progress) -> Design:

@@ -134,19 +134,6 @@ def check_run(problem: DesignProblem, *, step_kmh, map_size, lyapunov,
             "lyapunov": bool(lyapunov), "learning_rate": learning_rate}
 
 
-def check_design_options(problem, *, starts, steps, learning_rate, seed, step_kmh,
-                         map_size) -> None:
-    """Refuse bad search and verification settings by name, before any computation."""
-    if not isinstance(problem, DesignProblem):
-        raise TypeError(f"problem must be a jaxhump.design.DesignProblem, got "
-                        f"{type(problem).__name__}")
-    check_int("starts", starts, 1)
-    check_int("steps", steps, 0)
-    check_real("learning_rate", learning_rate, lo=0.0, lo_open=True)
-    check_int("seed", seed, 0)
-    check_run(problem, step_kmh=step_kmh, map_size=map_size, lyapunov=True)
-
-
 def verify_pair(problem: DesignProblem, x0, x1, run: dict, progress: bool):
     before = verify(problem, x0, step_kmh=run["step_kmh"], progress=progress,
                     desc="verify initial layout")
@@ -259,9 +246,9 @@ def design(problem: DesignProblem, out_dir, *, starts: int = 4, steps: int = 60,
         >>> sorted(rep.summary["optimised"]["layout"])[:2]
         ['duty', 'height_m']
     """
-    check_design_options(problem, starts=starts, steps=steps, learning_rate=learning_rate,
-                         seed=seed, step_kmh=step_kmh, map_size=map_size)
-    check_int("screen", screen, 0)
+    if not isinstance(problem, DesignProblem):
+        raise TypeError(f"problem must be a jaxhump.design.DesignProblem, got "
+                        f"{type(problem).__name__}")
     return run_design(
         problem, out_dir,
         search_options={"starts": starts, "steps": steps, "learning_rate": learning_rate,

@@ -77,16 +77,15 @@ def _concrete(*values) -> bool:
     return not is_traced(*values)
 
 
-def check_corner_width(name: str, width, s1) -> None:
-    """Refuse a corner rounding that is not a static float in `[0, s1 / 4]` (m), by name."""
+def check_rounding(name: str, width, limit: float | None = None, bound: str = "") -> None:
+    """Refuse a rounding width (m, a static option) that is not a Python float in
+    `[0, limit]`, by name; `bound` says what the limit is ("s1/4"), None for no limit."""
     if is_traced(width):
         raise ValueError(f"{name} is a static option: give a Python float, not a traced value")
     check_real(name, width, lo=0.0, unit="m", scalar=True)
-    if width > 0.0 and _concrete(s1):
-        limit = float(np.min(np.asarray(s1))) / 4.0
-        if width > limit:
-            raise ValueError(f"{name} = {width:g} m is outside the accepted range [0, s1/4] = "
-                             f"[0, {limit:g}] m")
+    if limit is not None and width > limit:
+        raise ValueError(f"{name} = {width:g} m is outside the accepted range [0, {bound}] = "
+                         f"[0, {limit:g}] m")
 
 
 class AbstractProfile(eqx.Module):
@@ -403,7 +402,8 @@ class Trapezoid(AbstractProfile):
     def __check_init__(self):
         check_real("Trapezoid.h", self.h, lo=HEIGHT_RANGE[0], hi=HEIGHT_RANGE[1], unit="m")
         check_real("Trapezoid.s1", self.s1, lo=0.0, hi=LENGTH_MAX, lo_open=True, unit="m")
-        check_corner_width("Trapezoid.corner_width", self.corner_width, self.s1)
+        limit = float(np.min(np.asarray(self.s1))) / 4.0 if _concrete(self.s1) else None
+        check_rounding("Trapezoid.corner_width", self.corner_width, limit, "s1/4")
 
     @property
     def n_kinks(self) -> int:

@@ -13,7 +13,8 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ..core.trig import computed_once, sincos
-from ..core.validation import check_real, is_traced, to_real, to_static_real
+from ..core.validation import check_real, to_real, to_static_real
+from .profiles import check_rounding
 
 __all__ = ["Roughness"]
 
@@ -56,9 +57,7 @@ class Roughness(eqx.Module):
     def __check_init__(self):
         check_real("Roughness.A", self.A, lo=0.0, unit="m", scalar=True)
         check_real("Roughness.sigma", self.sigma, lo=0.0, lo_open=True, scalar=True)
-        if is_traced(self.edge_width):
-            raise ValueError("Roughness.edge_width is a static option: give a Python float")
-        check_real("Roughness.edge_width", self.edge_width, lo=0.0, unit="m", scalar=True)
+        check_rounding("Roughness.edge_width", self.edge_width)
 
     @property
     def whole(self) -> bool:

@@ -19,7 +19,7 @@ from typing import Literal
 import jax.numpy as jnp
 
 from ..core.validation import check_real, is_traced, to_real, to_static_real
-from .profiles import HEIGHT_RANGE, LENGTH_MAX, Trapezoid
+from .profiles import HEIGHT_RANGE, LENGTH_MAX, Trapezoid, check_rounding
 from .roughness import Roughness
 from .street import T_ON_DEFAULT, Street
 
@@ -64,16 +64,9 @@ def _check(prefix: str, values: dict) -> None:
         check_real(f"{prefix}n_humps", values["n_humps"], lo=1.0, scalar=True,
                    integer_valued=True, note=", or None for an endless zone",
                    array_hint=_BATCH_HINT)
-    w = values["corner_width"]
-    if is_traced(w):
-        raise ValueError(f"{prefix}corner_width is a static option: give a Python float, "
-                         f"not a traced value")
-    check_real(f"{prefix}corner_width", w, lo=0.0, unit="m", scalar=True)
-    if w > 0.0 and not is_traced(values["s1"], values["s2"]):
-        limit = min(float(values["s1"]) / 4.0, float(values["s2"]))
-        if w > limit:
-            raise ValueError(f"{prefix}corner_width = {float(w):g} m is outside the accepted "
-                             f"range [0, min(s1/4, s2)] = [0, {limit:g}] m")
+    limit = None if is_traced(values["s1"], values["s2"]) else \
+        min(float(values["s1"]) / 4.0, float(values["s2"]))
+    check_rounding(f"{prefix}corner_width", values["corner_width"], limit, "min(s1/4, s2)")
     rear = values["rear_wheel"]
     if not isinstance(rear, str) or rear not in ("lag", "seed"):
         raise ValueError(f"{prefix}rear_wheel = {rear!r} is not one of 'lag', 'seed'")

@@ -64,12 +64,22 @@ def _f(x):
     return jnp.asarray(x, dtype=float)
 
 
-# How to set, on a street, a field of the seed's road from before it was one.
-_SEED_REPLACEMENTS = {
-    **{k: f"set it with street.with_seed_layout({k}=...)" for k in ("s1", "s2", "h", "A",
-                                                                      "sigma")},
-    "n_humps": "its zone's count is n_periods (or street.for_passage(n_humps=...))",
-    "corner_width": "build it with Street.seed(corner_width=...)",
+# The seed road's fields from before it was a street: where each is read now, and how
+# it is set (None: it is derived, not set).
+_FORMER_FIELDS = {
+    "s1": ("street.humps[0].s1", "with_seed_layout"),
+    "h": ("street.humps[0].h", "with_seed_layout"),
+    "s2": ("street.period_length - street.humps[0].s1", "with_seed_layout"),
+    "A": ("street.roughness.A", "with_seed_layout"),
+    "sigma": ("street.roughness.sigma", "with_seed_layout"),
+    "n_humps": ("street.n_periods", "its zone's count is n_periods (or "
+                "street.for_passage(n_humps=...))"),
+    "corner_width": ("street.humps[0].corner_width",
+                     "build it with Street.seed(corner_width=...)"),
+    "width": ("street.period_length", None),
+    "duty": ("street.humps[0].s1 / street.period_length", None),
+    "zone_length": ("street.n_periods * street.period_length", None),
+    "zone_humps": ("street.zone_periods", None),
 }
 
 
@@ -345,7 +355,9 @@ class Street(AbstractRoad):
                  **former):
         if former:  # `dataclasses.replace(road, s1=...)` of code written for the seed's class
             name = sorted(former)[0]
-            how = _SEED_REPLACEMENTS.get(name)
+            how = _FORMER_FIELDS.get(name, (None, None))[1]
+            if how == "with_seed_layout":
+                how = f"set it with street.with_seed_layout({name}=...)"
             raise TypeError(f"Street has no field {name!r}" + (
                 f": the seed's road is a Street (Street.seed); {how}" if how else ""))
         self.humps = humps
@@ -1001,20 +1013,9 @@ class Street(AbstractRoad):
                          sigma=seed["sigma"])
         return attrs
 
-    # The seed road's fields before it was a street, and where they are now.
-    _SEED_SPELLING = {
-        "s1": "street.humps[0].s1", "h": "street.humps[0].h",
-        "s2": "street.period_length - street.humps[0].s1", "width": "street.period_length",
-        "duty": "street.humps[0].s1 / street.period_length", "A": "street.roughness.A",
-        "sigma": "street.roughness.sigma", "n_humps": "street.n_periods",
-        "corner_width": "street.humps[0].corner_width",
-        "zone_length": "street.n_periods * street.period_length",
-        "zone_humps": "street.zone_periods",
-    }
-
     def __getattr__(self, name):
-        spelling = Street._SEED_SPELLING.get(name)
-        if spelling is None:
+        if name not in _FORMER_FIELDS:
             raise AttributeError(name)
+        spelling = _FORMER_FIELDS[name][0]
         raise AttributeError(f"a Street has no {name}: the seed's road is a Street "
                              f"(Street.seed); its {name} is {spelling} (or street.seed_layout())")
