@@ -5,7 +5,7 @@ import os
 
 import pytest
 
-from jaxhump.cli.outputs import MANIFEST, OutputSet
+from jaxhump.cli.outputs import MANIFEST, OutputSet, partial_name
 
 
 def _write(outs, **files):
@@ -146,3 +146,92 @@ def test_unannounced_file_is_refused(tmp_path):
         outs.path("y.txt")
     outs.discard()
     assert list(tmp_path.iterdir()) == []
+
+
+def test_partial_name():
+    assert partial_name("comfort_vs_speed.csv") == "comfort_vs_speed.partial.csv"
+    assert partial_name("maps/a.b.png") == "maps/a.b.partial.png"
+    assert partial_name("notes") == "notes.partial"
+
+
+def _partial(outs, **files):
+    with outs:
+        for name, text in files.items():
+            outs.path(name).write_text(text)
+        outs.mark_partial()
+    return outs
+
+
+def test_an_interrupted_run_writes_under_partial_names_only(tmp_path):
+    _write(OutputSet(tmp_path, ["x.txt", "y.txt"], kind="k"), **{"x.txt": "1", "y.txt": "1"})
+    outs = _partial(OutputSet(tmp_path, ["x.txt", "y.txt"], kind="k"), **{"x.txt": "2"})
+    assert [p.name for p in outs.files] == ["x.partial.txt"]
+    # The earlier complete set is left whole, beside the partial file.
+    assert sorted(os.listdir(tmp_path)) == [MANIFEST, "x.partial.txt", "x.txt", "y.txt"]
+    assert (tmp_path / "x.txt").read_text() == "1"
+    # A second interrupted run replaces the first one's partial files ...
+    _partial(OutputSet(tmp_path, ["x.txt", "y.txt"], kind="k"), **{"y.txt": "3"})
+    assert sorted(os.listdir(tmp_path)) == [MANIFEST, "x.txt", "y.partial.txt", "y.txt"]
+    # ... and a complete run replaces everything of its kind.
+    _write(OutputSet(tmp_path, ["x.txt"], kind="k"), **{"x.txt": "4"})
+    assert sorted(os.listdir(tmp_path)) == [MANIFEST, "x.txt"]
+
+
+def test_a_users_file_under_a_partial_name_is_refused(tmp_path):
+    (tmp_path / "x.partial.txt").write_text("mine")
+    with pytest.raises(ValueError, match="'x.partial.txt' there was not written by jaxhump"):
+        OutputSet(tmp_path, ["x.txt"], kind="k").check()
+
+
+def test_a_run_killed_between_its_moves_is_completed_by_the_next_run(tmp_path, monkeypatch):
+    import jaxhump.cli.outputs as outputs
+
+    _write(OutputSet(tmp_path, ["a.txt", "b.txt", "c.txt"], kind="k"),
+           **{"a.txt": "old", "b.txt": "old", "c.txt": "old"})
+    moves = []
+    real_replace = os.replace
+
+    def dies_after_one_file(src, dest):
+        if str(dest).endswith(".txt"):
+            if moves:
+                raise SystemExit("killed")  # as a SIGKILL would: nothing after this runs
+            moves.append(dest)
+        real_replace(src, dest)
+
+    monkeypatch.setattr(outputs.os, "replace", dies_after_one_file)
+    outs = OutputSet(tmp_path, ["a.txt", "b.txt"], kind="k").check()
+    for name in ("a.txt", "b.txt"):
+        outs.path(name).write_text("new")
+    with pytest.raises(SystemExit):
+        outs.commit()
+    monkeypatch.setattr(outputs.os, "replace", real_replace)
+    # The folder now mixes two runs; the next run in it finishes the first one's commit.
+    assert {(tmp_path / n).read_text() for n in ("a.txt", "b.txt")} == {"old", "new"}
+    OutputSet(tmp_path, ["a.txt"], kind="k").check().discard()
+    assert sorted(os.listdir(tmp_path)) == [MANIFEST, "a.txt", "b.txt"]
+    assert [(tmp_path / n).read_text() for n in ("a.txt", "b.txt")] == ["new", "new"]
+    _write(OutputSet(tmp_path, ["a.txt", "b.txt"], kind="k"), **{"a.txt": "3", "b.txt": "3"})
+
+
+def test_staging_folders_of_dead_runs_go_and_others_stay(tmp_path):
+    import json
+    import socket
+    import subprocess
+    import sys
+
+    dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
+                          capture_output=True, text=True, check=True).stdout.strip()
+    here = socket.gethostname()
+    folders = {"dead": {"pid": int(dead), "host": here},
+               "alive": {"pid": os.getppid(), "host": here},
+               "elsewhere": {"pid": int(dead), "host": here + "-other"},
+               "unowned": None,
+               "this process's, done": {"pid": os.getpid(), "host": here}}
+    for name, owner in folders.items():
+        path = tmp_path / f".jaxhump-staging-{name}"
+        path.mkdir()
+        if owner is not None:
+            (path / ".owner.json").write_text(json.dumps(owner))
+    OutputSet(tmp_path, ["x.txt"], kind="k").check().discard()
+    left = sorted(p.name.removeprefix(".jaxhump-staging-") for p in tmp_path.iterdir())
+    assert left == ["alive", "elsewhere", "unowned"]

@@ -548,7 +548,7 @@ def scan_speeds(
             "complete": int(out.complete),
         },
     )
-    if lyapunov:
+    if lyapunov and out.complete:  # an interrupted scan stops here
         ds = _add_lyapunov(ds, vehicle, road, lyapunov_options or {}, progress)
     if classify:
         ds = _add_classification(ds)
@@ -622,36 +622,49 @@ def _check_lyapunov_options(options: dict) -> None:
 def _add_lyapunov(ds, vehicle, road, options, progress):
     """Exponents from each speed's last Poincare point on, over whole hump periods."""
     from ..core.progress import tqdm
-    from .lyapunov import lyapunov_spectrum
 
     opts = dict(options)
     n_periods = int(opts.pop("n_periods", 200))
     smoothing = float(ds.attrs["smoothing"])
-    values, errors = [], []
-    n = ds.speed.size
-    for i in tqdm(range(n), desc="lyapunov", unit="speed", disable=not progress):
-        if ds.failed.values[i]:
-            values.append(np.full(opts.get("k", 1), np.nan))
-            errors.append(np.full(opts.get("k", 1), np.nan))
-            continue
-        last = int(ds.n_valid.values[i]) - 1
-        period = float(ds.hump_period.values[i])
-        t0 = float(ds.t_first.values[i]) + last * period
-        args = ModelArgs(vehicle=vehicle, road=road,
-                         speed=jnp.asarray(float(ds.speed.values[i]) * KMH_TO_MS),
-                         smoothing=smoothing)
-        # One interval per hump period and the same count at every speed: one compilation.
-        res = lyapunov_spectrum(vector_field, jnp.asarray(ds.poincare.values[i, last]), args,
-                                t0=t0, t_end=t0 + n_periods * period, renorm_interval=period,
-                                jump_times=KinkTimes.for_model(args, period), **opts)
-        values.append(np.asarray(res.exponents))
-        errors.append(np.asarray(res.stderr))
-    ds["lyapunov"] = (("speed", "exponent"), np.stack(values), {
+    n, k = ds.speed.size, int(opts.get("k", 1))
+    values, errors = np.full((n, k), np.nan), np.full((n, k), np.nan)
+    bar, i = tqdm(range(n), desc="lyapunov", unit="speed", disable=not progress), 0
+    try:
+        for i in bar:
+            if not ds.failed.values[i]:
+                values[i], errors[i] = _lyapunov_at(ds, i, vehicle, road, opts, n_periods,
+                                                    smoothing)
+    except KeyboardInterrupt:  # keep the scan and the exponents finished (NaN after)
+        warnings.warn(f"scan_speeds interrupted: Lyapunov exponents at {i} of {n} speeds "
+                      f"(the rest NaN; attribute complete = 0)", stacklevel=3)
+        ds.attrs["complete"] = 0
+    finally:
+        bar.close()
+    ds["lyapunov"] = (("speed", "exponent"), values, {
         "units": "1/s", "long_name": f"Lyapunov exponents over {n_periods} hump periods "
                                       f"after the last Poincare point"})
-    ds["lyapunov_stderr"] = (("speed", "exponent"), np.stack(errors), {
+    ds["lyapunov_stderr"] = (("speed", "exponent"), errors, {
         "units": "1/s", "long_name": "standard error of the Lyapunov exponents (batch means)"})
     return ds
+
+
+def _lyapunov_at(ds, i, vehicle, road, opts, n_periods, smoothing):
+    """The exponents and their standard errors at the scan's `i`-th speed."""
+    from ..core.interrupt import wait_for
+    from .lyapunov import lyapunov_spectrum
+
+    last = int(ds.n_valid.values[i]) - 1
+    period = float(ds.hump_period.values[i])
+    t0 = float(ds.t_first.values[i]) + last * period
+    args = ModelArgs(vehicle=vehicle, road=road,
+                     speed=jnp.asarray(float(ds.speed.values[i]) * KMH_TO_MS),
+                     smoothing=smoothing)
+    # One interval per hump period and the same count at every speed: one compilation.
+    res = wait_for(lambda: jax.block_until_ready(lyapunov_spectrum(
+        vector_field, jnp.asarray(ds.poincare.values[i, last]), args, t0=t0,
+        t_end=t0 + n_periods * period, renorm_interval=period,
+        jump_times=KinkTimes.for_model(args, period), **opts)))
+    return np.asarray(res.exponents), np.asarray(res.stderr)
 
 
 def save_scan(ds, path) -> Path:

@@ -20,9 +20,12 @@ from __future__ import annotations
 import argparse
 import importlib
 import importlib.metadata
+import os
 import re
+import signal
 import sys
 import traceback
+import warnings
 from pathlib import Path
 
 from ..core.files import read_toml as read_toml
@@ -184,6 +187,38 @@ def _one_line(err: BaseException) -> str:
     return "; ".join(line.strip() for line in text.splitlines() if line.strip())
 
 
+def _install_sigint_handler(command: str):
+    """The first Ctrl-C stops the work and keeps what finished; a second one ends at once.
+
+    Returns the handler it replaced (None when it could not install one: not the main
+    thread, or a non-default handler already there) and the list the signals heard are
+    appended to.
+    """
+    import threading
+
+    from ..core import interrupt
+
+    heard: list = []
+    if threading.current_thread() is not threading.main_thread():
+        return None, heard
+    previous = signal.getsignal(signal.SIGINT)
+    if previous is not signal.default_int_handler:
+        return None, heard
+
+    def on_sigint(signum, frame):
+        if heard:  # the run is writing what it finished: stop without it
+            print(f"jaxhump {command}: interrupted again: stopped at once (a later run in "
+                  f"the same folder tidies up)", file=sys.stderr, flush=True)
+            os._exit(EXIT_INTERRUPTED)
+        heard.append(signum)
+        interrupt.request()
+        if not interrupt.deferring():  # else the results being written are finished first
+            raise KeyboardInterrupt
+
+    signal.signal(signal.SIGINT, on_sigint)
+    return previous, heard
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the command line; returns the exit status (see `EXIT_CODES`).
 
@@ -196,14 +231,21 @@ def main(argv: list[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     command = command_parsers(parser).get(args.command)
+    from ..core import interrupt
     from ..core.progress import set_quiet
 
     set_quiet(args.quiet)
+    interrupt.set_responsive(True)  # Ctrl-C heard while a computation runs
+    handler, heard = _install_sigint_handler(args.command)
     try:
-        return int(args.func(args) or 0)
+        with warnings.catch_warnings():
+            # An interrupted command says what it kept in its own words.
+            warnings.filterwarnings("ignore", message=r".* interrupted: returning the")
+            status = int(args.func(args) or 0)
     except KeyboardInterrupt:
-        print(f"jaxhump {args.command}: interrupted", file=sys.stderr)
-        return EXIT_INTERRUPTED
+        print(f"jaxhump {args.command}: interrupted before any result was finished; "
+              f"nothing was written", file=sys.stderr)
+        status = EXIT_INTERRUPTED
     except Exception as err:  # noqa: BLE001  (sorted below: expected, or a bug to report)
         status = _classify(err)
         if status is None:
@@ -211,8 +253,23 @@ def main(argv: list[str] | None = None) -> int:
             print(f"jaxhump {args.command}: unexpected {type(err).__name__} (a bug in jaxhump, "
                   f"not in your input): please report it with the command line above",
                   file=sys.stderr)
-            return EXIT_FAILURE
-        print(f"jaxhump {args.command}: error: {_in_option_names(_one_line(err), command)}",
-              file=sys.stderr)
-        return status
+            status = EXIT_FAILURE
+        else:
+            print(f"jaxhump {args.command}: error: "
+                  f"{_in_option_names(_one_line(err), command)}", file=sys.stderr)
+    finally:
+        interrupt.set_responsive(False)
+        if handler is not None:
+            signal.signal(signal.SIGINT, handler)
+    if status == EXIT_OK and heard:
+        print(f"jaxhump {args.command}: Ctrl-C came too late to stop the run; its results "
+              f"are complete", file=sys.stderr)
+    if status == EXIT_INTERRUPTED and (heard or interrupt.abandoned()):
+        # A computation left running in the background, or XLA interrupted inside one of
+        # its callbacks, can hold or crash the interpreter's shutdown: what finished is
+        # written, so the process ends here.
+        sys.stdout.flush()
+        sys.stderr.flush()
+        os._exit(status)
+    return status
 

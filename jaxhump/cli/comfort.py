@@ -103,7 +103,7 @@ def _write_csv(ds, path) -> None:
 
 
 def run(args) -> int:
-    from .outputs import OutputSet
+    from .outputs import OutputSet, interrupted
 
     names = ["comfort_vs_speed.csv", "comfort_vs_speed.nc", "comfort_vs_speed.png",
              "bands.json"]
@@ -157,6 +157,7 @@ def run(args) -> int:
         import numpy as np
 
         from ..comfort.comfort import comfort_vs_speed, relative_threshold, vibration_bands
+        from ..core.interrupt import deferred
         from ..plots.comfort import plot_comfort_vs_speed
 
         ds = comfort_vs_speed(
@@ -164,33 +165,40 @@ def run(args) -> int:
             n_humps=n_humps, zone_length=zone_length, t_on=args.t_on, t_settle=args.t_settle,
             dt_save=args.dt_save, progress=not (args.no_progress or args.quiet), **solver,
         )
-        values = np.asarray(ds[args.metric])
-        done = np.asarray(ds["speed"])
-        if args.threshold is not None:
-            threshold, how = float(args.threshold), "absolute"
-        else:
-            factor = 1.5 if args.relative is None else float(args.relative)
-            threshold = relative_threshold(values, factor)
-            how = f"{factor:g} x median"
-        bands = vibration_bands(done, values, threshold) if done.size >= 2 else []
-        layout = args.layout if street is None else street_name(street)
-        n_zone = ds.attrs["n_humps"] if street is None else len(street.humps)
-        ds.attrs.update(threshold=threshold, threshold_rule=how, layout=layout)
-        _write_csv(ds, outs.path("comfort_vs_speed.csv"))
-        ds.to_netcdf(outs.path("comfort_vs_speed.nc"))
-        unit = ds[args.metric].attrs["units"]
-        title = layout if street is not None else (
-            f"{args.layout} layout, s1 = {ds.attrs['s1_m']:g} m, s2 = {ds.attrs['s2_m']:g} m, "
-            f"h = {ds.attrs['h_m'] * 1e3:g} mm, {n_zone} humps")
-        fig = plot_comfort_vs_speed(ds, args.metric, threshold, title=title)
-        fig.savefig(outs.path("comfort_vs_speed.png"), dpi=120)
-        summary = {
-            "metric": args.metric, "unit": unit, "window": args.window, "seat_m": args.seat,
-            "threshold": threshold, "threshold_rule": how, "n_humps": n_zone, "layout": layout,
-            "bands_kmh": [{"low": b.low, "high": b.high, "open_low": b.open_low,
-                           "open_high": b.open_high} for b in bands],
-        }
-        outs.path("bands.json").write_text(json.dumps(summary, indent=2))
+        with deferred():  # the speeds finished are written whole
+            values = np.asarray(ds[args.metric])
+            done = np.asarray(ds["speed"])
+            complete = bool(ds.attrs["complete"])
+            if not complete:
+                outs.mark_partial()
+            if args.threshold is not None:
+                threshold, how = float(args.threshold), "absolute"
+            else:
+                factor = 1.5 if args.relative is None else float(args.relative)
+                threshold = relative_threshold(values, factor)
+                how = f"{factor:g} x median"
+            bands = vibration_bands(done, values, threshold) if done.size >= 2 else []
+            layout = args.layout if street is None else street_name(street)
+            n_zone = ds.attrs["n_humps"] if street is None else len(street.humps)
+            ds.attrs.update(threshold=threshold, threshold_rule=how, layout=layout)
+            _write_csv(ds, outs.path("comfort_vs_speed.csv"))
+            ds.to_netcdf(outs.path("comfort_vs_speed.nc"))
+            unit = ds[args.metric].attrs["units"]
+            title = layout if street is not None else (
+                f"{args.layout} layout, s1 = {ds.attrs['s1_m']:g} m, s2 = {ds.attrs['s2_m']:g} m, "
+                f"h = {ds.attrs['h_m'] * 1e3:g} mm, {n_zone} humps")
+            fig = plot_comfort_vs_speed(ds, args.metric, threshold, title=title)
+            fig.savefig(outs.path("comfort_vs_speed.png"), dpi=120)
+            summary = {
+                "metric": args.metric, "unit": unit, "window": args.window, "seat_m": args.seat,
+                "threshold": threshold, "threshold_rule": how, "n_humps": n_zone, "layout": layout,
+                "complete": complete, "n_speeds": int(done.size), "n_speeds_asked": len(speeds),
+                "bands_kmh": [{"low": b.low, "high": b.high, "open_low": b.open_low,
+                               "open_high": b.open_high} for b in bands],
+            }
+            outs.path("bands.json").write_text(json.dumps(summary, indent=2))
+    if not complete:
+        return interrupted("comfort", f"{done.size} of {len(speeds)} speeds", outs.files)
     print(f"{args.metric} over the {args.window} ({n_zone} humps), "
           f"{done[0]:g}-{done[-1]:g} km/h: max {values.max():.4g} {unit} at "
           f"{done[int(values.argmax())]:g} km/h, median {np.median(values):.4g} {unit}")

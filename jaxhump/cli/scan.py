@@ -83,7 +83,7 @@ def speed_grid(lo: float, hi: float, step: float, step_name: str):
 
 
 def run(args) -> int:
-    from .outputs import OutputSet
+    from .outputs import OutputSet, interrupted
 
     panels = list(dict.fromkeys(args.panels))
     names = ["scan.nc", "bifurcation_x_b.png", "bifurcation_theta.png"]
@@ -115,6 +115,7 @@ def run(args) -> int:
 
         from ..analysis.classify import motion_regions
         from ..analysis.scan import save_scan, scan_speeds
+        from ..core.interrupt import deferred
         from ..plots.dynamics import plot_bifurcation, plot_motion_panel
 
         ds = scan_speeds(
@@ -124,14 +125,28 @@ def run(args) -> int:
                 {} if args.max_steps is None else {"max_steps": args.max_steps}),
             progress=not (args.no_progress or args.quiet), **solver,
         )
-        save_scan(ds, outs.path("scan.nc"))
-        for state in ("x_b", "theta"):
-            plot_bifurcation(ds, state).savefig(outs.path(f"bifurcation_{state}.png"), dpi=110)
-        for v in panels:
-            fig, _ = plot_motion_panel(vehicle, road, v, t_end=args.t_end,
-                                       t_transient=args.t_transient, x0=args.x0, rtol=args.rtol,
-                                       atol=args.atol, dt=args.dt)
-            fig.savefig(outs.path(f"panel_{v:g}kmh.png"), dpi=110)
+        complete = bool(ds.attrs["complete"])
+        figures = {}
+        try:  # the panels simulate: more work, which Ctrl-C stops too
+            for v in panels if complete else []:
+                figures[f"panel_{v:g}kmh.png"], _ = plot_motion_panel(
+                    vehicle, road, v, t_end=args.t_end, t_transient=args.t_transient,
+                    x0=args.x0, rtol=args.rtol, atol=args.atol, dt=args.dt)
+        except KeyboardInterrupt:
+            complete = False
+        with deferred():  # what finished is written whole (under partial names if not all)
+            if not complete:
+                outs.mark_partial()
+            save_scan(ds, outs.path("scan.nc"))
+            for state in ("x_b", "theta"):
+                figures[f"bifurcation_{state}.png"] = plot_bifurcation(ds, state)
+            for name, fig in figures.items():
+                fig.savefig(outs.path(name), dpi=110)
+    if not complete:
+        done = f"{ds.speed.size} of {speeds.size} speeds" + (
+            "" if ds.speed.size < speeds.size else f" and {len(figures) - 2} of {len(panels)} "
+            f"panels")
+        return interrupted("scan", done, outs.files)
     print(f"scanned {speeds.size} speeds {speeds[0]:g}-{speeds[-1]:g} km/h, t_end {args.t_end:g} s,"
           f" transient {args.t_transient:g} s, x0 {args.x0}")
     if "motion" in ds:

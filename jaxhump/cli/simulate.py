@@ -20,12 +20,12 @@ def add_solver_arguments(p, *, rtol: float = 1e-8,
 
 def solver_kwargs(args) -> dict:
     """The solver keywords of `add_solver_arguments`, checked by name."""
-    from ..core.validation import check_int, check_real
+    from ..core.validation import ATOL_MAX, DT_MAX, RTOL_MAX, check_int, check_real
 
-    check_real("--rtol", args.rtol, lo=0.0, lo_open=True)
-    check_real("--atol", args.atol, lo=0.0, lo_open=True)
+    check_real("--rtol", args.rtol, lo=0.0, lo_open=True, hi=RTOL_MAX)
+    check_real("--atol", args.atol, lo=0.0, lo_open=True, hi=ATOL_MAX)
     if args.dt is not None:
-        check_real("--dt", args.dt, lo=0.0, lo_open=True, unit="s")
+        check_real("--dt", args.dt, lo=0.0, lo_open=True, hi=DT_MAX, unit="s")
     if args.max_steps is not None:
         check_int("--max-steps", args.max_steps, 1)
     return {"rtol": args.rtol, "atol": args.atol, "dt": args.dt, "max_steps": args.max_steps}
@@ -70,16 +70,18 @@ def run(args) -> int:
 
         import numpy as np
 
+        from ..core.interrupt import deferred
         from ..numerics.simulate import simulate
         from ..plots.response import plot_response
 
         res = simulate(vehicle, road, args.speed, args.t_end, x0=args.x0, dt_save=args.dt_save,
                        **solver)
-        np.savez(outs.path(f"{stem}.npz"), ts=np.asarray(res.ts), ys=np.asarray(res.ys),
-                 body_acc=np.asarray(res.body_acc), speed_kmh=args.speed,
-                 units=np.array(["ts: s", "ys: m, m/s, rad, rad/s (STATE_NAMES order)",
-                                 "body_acc: m/s^2", "speed_kmh: km/h"]))
-        plot_response(res).savefig(outs.path(f"{stem}.png"), dpi=120)
+        with deferred():  # finished: written whole
+            np.savez(outs.path(f"{stem}.npz"), ts=np.asarray(res.ts), ys=np.asarray(res.ys),
+                     body_acc=np.asarray(res.body_acc), speed_kmh=args.speed,
+                     units=np.array(["ts: s", "ys: m, m/s, rad, rad/s (STATE_NAMES order)",
+                                     "body_acc: m/s^2", "speed_kmh: km/h"]))
+            plot_response(res).savefig(outs.path(f"{stem}.png"), dpi=120)
     rms = float(np.sqrt(np.mean(np.asarray(res.body_acc) ** 2)))
     print(f"{args.speed:g} km/h, {args.t_end:g} s: RMS body acceleration {rms:.4f} m/s^2, "
           f"{int(res.num_steps)} steps")

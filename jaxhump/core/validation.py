@@ -355,17 +355,28 @@ def check_speeds(name: str, speeds_kmh, *, min_size: int = 1) -> np.ndarray:
     return arr
 
 
+#: Loosest relative tolerance accepted: beyond 10 % an adaptive step controls nothing.
+RTOL_MAX = 0.1
+#: Loosest absolute tolerance accepted, SI state units (1 cm, 0.01 rad).
+ATOL_MAX = 0.01
+#: Longest fixed step accepted, s: a wheel hops at 10-20 Hz, and a step of 10 ms already
+#: takes only 5-10 steps a hop period.
+DT_MAX = 0.01
+
+
 def check_solver_options(*, rtol, atol, smoothing=0.0, dt=None) -> None:
     """Check the numerical options shared by every integrating entry point.
 
     Args:
-        rtol, atol: tolerances of the adaptive step-size controller, > 0.
+        rtol: relative tolerance of the adaptive step-size controller, in (0, RTOL_MAX].
+        atol: its absolute tolerance (SI units of the state: m, m/s, rad, rad/s), in
+            (0, ATOL_MAX].
         smoothing: smoothing width of the spring sign and damper switch, >= 0.
-        dt: a fixed step in s (> 0), or None for adaptive steps.
+        dt: a fixed step in s, in (0, DT_MAX], or None for adaptive steps.
     """
-    check_real("rtol", rtol, lo=0.0, lo_open=True)
-    check_real("atol", atol, lo=0.0, lo_open=True)
+    check_real("rtol", rtol, lo=0.0, lo_open=True, hi=RTOL_MAX)
+    check_real("atol", atol, lo=0.0, lo_open=True, hi=ATOL_MAX)
     check_real("smoothing", smoothing, lo=0.0)
     if dt is not None:
-        check_real("dt", dt, lo=0.0, lo_open=True, unit="s")
+        check_real("dt", dt, lo=0.0, lo_open=True, hi=DT_MAX, unit="s")
 

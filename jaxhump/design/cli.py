@@ -199,11 +199,21 @@ def argparse_copy(args, **changes):
     return argparse.Namespace(**{**vars(args), **changes})
 
 
+def _interrupted(rep) -> int:
+    from jaxhump.cli.outputs import interrupted
+
+    steps = int(rep.result.history["accepted"].shape[0])
+    return interrupted("optimize", f"{steps} search steps, before the verification",
+                       rep.files)
+
+
 def run_street(args) -> int:
     problem, search_kw = street_problem_from_args(args)
     from .street_design import design_street
 
     rep = design_street(problem, args.out, **search_kw, out_option="--out")
+    if not rep.complete:
+        return _interrupted(rep)
     s = rep.summary
     for name in ("initial", "optimised"):
         lay = ", ".join(f"{k} = {v:.4g}{(' ' + u) if (u := s[name]['units'][k]) else ''}"
@@ -236,6 +246,8 @@ def run(args) -> int:
     except FloatingPointError as err:
         raise FloatingPointError(f"{err}; or check that the --vehicle and --road values are "
                                  f"physical") from None
+    if not rep.complete:
+        return _interrupted(rep)
     s = rep.summary
     for name in ("initial", "optimised"):
         lay, ver = s[name]["layout"], s[name]["verification"]

@@ -55,6 +55,7 @@ import optax
 
 from jaxhump import check_int, check_real
 from jaxhump import progress as tqdm
+from jaxhump.core.interrupt import wait_for
 
 from .seed_objective import Objective
 from .seed_problem import DesignProblem, from_box
@@ -305,6 +306,12 @@ def check_search_options(*, starts: int = 1, steps: int = 60, inner: int = 10,
                          f"give screen = 0 for a local search from the initial design")
 
 
+def _step_done(step, *args):
+    """One step, finished: its record as numpy arrays (Ctrl-C is heard while it runs)."""
+    u, state, rec = jax.block_until_ready(step(*args))
+    return u, state, jax.tree.map(np.asarray, rec)
+
+
 def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 10,
            learning_rate: float | None = None, rho: float = 10.0, growth: float = 5.0,
            rho_max: float = 1e4, tol: float = 1e-3, seed: int = 0, screen: int = 0,
@@ -384,8 +391,8 @@ def search(problem, *, starts: int | None = None, steps: int = 60, inner: int = 
     bar = tqdm(total=steps + 1, desc=label, unit="step", disable=None if progress else True)
     try:
         for k in range(steps + 1):
-            u_next, state_next, rec = step(u, state, lam, jnp.asarray(rho_now))
-            rec = jax.tree.map(np.asarray, rec)
+            u_next, state_next, rec = wait_for(_step_done, step, u, state, lam,
+                                               jnp.asarray(rho_now))
             rec["multipliers"] = np.asarray(lam)
             rec["rho"] = rho_now.copy()
             records.append(rec)

@@ -44,6 +44,7 @@ from typing import TYPE_CHECKING, ClassVar
 import numpy as np
 
 import jaxhump
+from jaxhump.core.interrupt import deferred
 
 if TYPE_CHECKING:  # the search imports the problems, which import this module
     from .multistart import SearchResult
@@ -139,7 +140,12 @@ class AbstractDesignProblem(abc.ABC):
 
 @dataclasses.dataclass
 class Design:
-    """Everything a design run produced; `summary` is what `design.json` holds."""
+    """Everything a design run produced; `summary` is what `design.json` holds.
+
+    An interrupted run (`complete` False) stored only its search history, under the partial
+    name `history.partial.npz`; it has no verification (`before`, `after` None) and no
+    summary (`{}`).
+    """
 
     problem: AbstractDesignProblem
     result: SearchResult
@@ -147,6 +153,7 @@ class Design:
     after: object
     summary: dict
     files: list
+    complete: bool = True
 
 
 def run_design(problem: AbstractDesignProblem, out_dir, *, search_options: dict,
@@ -158,7 +165,9 @@ def run_design(problem: AbstractDesignProblem, out_dir, *, search_options: dict,
     setting, or the folder and what is in the way). The files are written into a staging
     folder inside `out_dir` and moved into place together once all exist, replacing the
     files of an earlier design there (never files jaxhump did not write): the folder never
-    mixes two runs, and a run that fails leaves it as it was.
+    mixes two runs, and a run that fails leaves it as it was. A run interrupted (Ctrl-C)
+    in the search or the verification keeps the search's history only, as
+    `history.partial.npz`, and returns a `Design` whose `complete` is False.
 
     Args:
         problem: the design problem.
@@ -190,17 +199,26 @@ def _run(problem, outs, search_options, run, progress) -> Design:
 
     obj = problem.objective()
     result = search(problem, objective=obj, progress=progress, **search_options)
-    np.savez(outs.path("history.npz"), **result.history, **problem.history_arrays(obj))
+    with deferred():
+        np.savez(outs.path("history.npz"), **result.history, **problem.history_arrays(obj))
     x0, x1 = result.initial_x, result.best_x
     t0 = time.perf_counter()
-    before, after = problem.verify_pair(x0, x1, run, progress=progress)
+    try:
+        if result.interrupted:
+            raise KeyboardInterrupt
+        before, after = problem.verify_pair(x0, x1, run, progress=progress)
+    except KeyboardInterrupt:  # keep the finished search, under a partial name
+        outs.mark_partial()
+        return Design(problem=problem, result=result, before=None, after=None, summary={},
+                      files=[], complete=False)
     wall_verify = time.perf_counter() - t0
-    summary = {"schema_version": SCHEMA_VERSION, "kind": problem.kind,
-               **problem.summarise(result, obj, before, after, run)}
-    summary["verification"]["wall_s"] = float(wall_verify)
-    summary["jaxhump_version"] = jaxhump.__version__
-    outs.path("design.json").write_text(json.dumps(summary, indent=2))
-    figures = problem.draw(result, obj, before, after, run, summary, outs.path)
-    write_report(outs.path("report.html"), summary, figures)
+    with deferred():  # verified: written whole
+        summary = {"schema_version": SCHEMA_VERSION, "kind": problem.kind,
+                   **problem.summarise(result, obj, before, after, run)}
+        summary["verification"]["wall_s"] = float(wall_verify)
+        summary["jaxhump_version"] = jaxhump.__version__
+        outs.path("design.json").write_text(json.dumps(summary, indent=2))
+        figures = problem.draw(result, obj, before, after, run, summary, outs.path)
+        write_report(outs.path("report.html"), summary, figures)
     return Design(problem=problem, result=result, before=before, after=after,
                   summary=summary, files=[])

@@ -21,6 +21,7 @@ from collections.abc import Callable, Sequence
 import jax
 import numpy as np
 
+from ..core.interrupt import wait_for
 from ..core.validation import check_int
 from .solve import SolverError
 
@@ -91,9 +92,8 @@ def map_chunked(fn: Callable, inputs: Sequence, *, chunk_size: int, progress: bo
         for c in range(math.ceil(n / chunk)):
             lo, hi = c * chunk, min((c + 1) * chunk, n)
             idx = np.minimum(np.arange(lo, lo + chunk), n - 1)  # pad with the last point
-            out = fn(*(a[idx] for a in arrays))
             k = hi - lo
-            parts.append(jax.tree.map(lambda x, k=k: np.asarray(x)[:k], out))
+            parts.append(wait_for(_call_sliced, fn, [a[idx] for a in arrays], k))
             n_done = hi
             bar.update(k)
     except KeyboardInterrupt:
@@ -107,6 +107,11 @@ def map_chunked(fn: Callable, inputs: Sequence, *, chunk_size: int, progress: bo
         bar.close()
     outputs = jax.tree.map(lambda *xs: np.concatenate(xs), *parts)
     return ChunkedMap(outputs=outputs, n_done=n_done, n_total=n)
+
+
+def _call_sliced(fn, chunk_inputs, k):
+    out = fn(*chunk_inputs)
+    return jax.tree.map(lambda x: np.asarray(x)[:k], out)
 
 
 def report_failures(speeds_kmh, ok, *, what: str, hint: str, on_failure: str = "raise",

@@ -6,10 +6,12 @@ from typing import Literal
 
 import diffrax
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ..core.interrupt import wait_for
 from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real, check_record_size, is_traced
 from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
@@ -204,7 +206,10 @@ def simulate(
         bound = humps_bound(road, vehicle, speed_ms, float(t0), float(np.asarray(ts)[-1]))
     span = float(t_end) - float(t0) if not is_traced(t_end, t0) else 20.0
     options = options.resolved(span=span, max_humps=bound)
-    res = _simulate_core(vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1],
-                         ts, options)
+    args = (vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1], ts, options)
+    if traced:
+        res = _simulate_core(*args)
+    else:  # Ctrl-C at the command line is heard while the solve runs
+        res = wait_for(lambda: jax.block_until_ready(_simulate_core(*args)))
     res = eqx.tree_at(lambda r: r.speed_kmh, res, jnp.asarray(speed_kmh, dtype=float))
     return raise_if_failed(res, speed_kmh, options.max_steps, traced)

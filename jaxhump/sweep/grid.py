@@ -28,7 +28,14 @@ import numpy as np
 from ..comfort.metrics import METRICS
 from ..core.files import read_toml
 from ..core.schema import Key, ListOf, Number, OneOf, Table, Text, fields_table, load
-from ..core.validation import check_int, check_real, check_solver_options
+from ..core.validation import (
+    ATOL_MAX,
+    DT_MAX,
+    RTOL_MAX,
+    check_int,
+    check_real,
+    check_solver_options,
+)
 from ..model.vehicle import Vehicle
 from ..road.seed import SeedRoadFields
 from ..road.street import Street
@@ -261,9 +268,12 @@ SETTINGS_TABLE = Table((
     Key("t_end", Number(lo=0.0, lo_open=True, unit="s"), help="simulated time of each point"),
     Key("t_transient", Number(lo=0.0, unit="s"), help="start of the metrics' window"),
     Key("dt_save", Number(lo=0.0, lo_open=True, unit="s"), help="spacing of the saved states"),
-    Key("dt", Number(lo=0.0, lo_open=True, unit="s"), help="fixed RK4 step (else adaptive)"),
-    Key("rtol", Number(lo=0.0, lo_open=True), help="relative tolerance of the solver"),
-    Key("atol", Number(lo=0.0, lo_open=True), help="absolute tolerance of the solver"),
+    Key("dt", Number(lo=0.0, lo_open=True, hi=DT_MAX, unit="s"),
+        help="fixed RK4 step (else adaptive)"),
+    Key("rtol", Number(lo=0.0, lo_open=True, hi=RTOL_MAX),
+        help="relative tolerance of the solver"),
+    Key("atol", Number(lo=0.0, lo_open=True, hi=ATOL_MAX),
+        help="absolute tolerance of the solver"),
     Key("max_steps", Number(lo=1, integer=True), help="solver step limit"),
     Key("x0", Text(("equilibrium", "seed")), help="initial state"),
     Key("metrics", ListOf(Text(SWEEP_METRICS, note=", ".join(
