@@ -201,19 +201,22 @@ def test_interrupted_sweep_resumes_to_identical_results_redoing_nothing(referenc
     assert_same_results(load(store), load(ref_store))
 
 
-def test_block_with_data_but_no_done_record_is_recomputed(reference, tmp_path):
+def test_block_with_data_and_record_but_no_done_flag_is_kept_and_flagged(reference, tmp_path):
     ref_store, _ = reference
     store = tmp_path / "s.zarr"
     shutil.copytree(ref_store, store)
-    # A kill between a block's data and its done record leaves exactly this.
+    # A kill between a block's checksum record and its done flag leaves exactly this: its
+    # data is verified by the record, so it is kept and flagged, not recomputed.
     dims = ("speed", "width", "duty", "height")
     xr.Dataset({"done": (dims, np.zeros((1, 2, 1, 2), bool))}).to_zarr(
         store, region={"speed": slice(2, 3), "width": slice(0, 2), "duty": slice(0, 1),
                        "height": slice(0, 2)}, consolidated=False)
+    assert jaxhump.open_sweep(store)["done"].values.all()
     summary = jaxhump.run_sweep(small_grid(), store, settings=SETTINGS, chunk_size=CHUNK,
                                 workers=0, progress=False)
-    assert summary.computed == [(2, 0, 0, 0)] and summary.skipped == 3
+    assert summary.computed == [] and summary.skipped == 4 and summary.complete
     assert_same_results(load(store), load(ref_store))
+    assert load(store)["done"].values.all()
 
 
 def test_store_of_another_grid_or_settings_is_refused(reference, tmp_path):
@@ -258,8 +261,9 @@ def test_corrupt_stores_are_refused(reference, tmp_path):
     shutil.copytree(ref_store, broken)
     chunk_files = [p for p in (broken / "done").rglob("*") if p.is_file() and p.name != "zarr.json"]
     chunk_files[0].write_bytes(b"\x00garbage")
-    with pytest.raises(jaxhump.SweepStoreError, match="corrupt.*'done'"):
-        jaxhump.run_sweep(small_grid(), broken, **kw)
+    # A damaged flag chunk is rebuilt from the verified data (see test_sweep_store).
+    jaxhump.run_sweep(small_grid(), broken, **kw)
+    assert_same_results(load(broken), load(ref_store))
 
     missing = tmp_path / "missing.zarr"
     shutil.copytree(ref_store, missing)

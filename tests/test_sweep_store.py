@@ -161,6 +161,64 @@ def test_cli_reports_repaired_chunks(copy, reference, capsys):
     assert_identical(copy, reference)
 
 
+@pytest.mark.parametrize("how", ["garbage", "truncated", "deleted"])
+def test_a_damaged_done_chunk_is_rebuilt_from_the_verified_data(copy, reference, how):
+    # The flags are bookkeeping: the checksum records prove which blocks are stored.
+    target = chunk_file(copy, "done", (1, 0, 0, 0))
+    if how == "garbage":
+        target.write_bytes(os.urandom(len(target.read_bytes())))
+    elif how == "truncated":
+        target.write_bytes(target.read_bytes()[:3])
+    else:
+        target.unlink()
+    ds = jaxhump.open_sweep(copy)
+    assert ds.attrs["bad_chunks"] == [] and ds["done"].values.all()
+    summary = jaxhump.run_sweep(grid(), copy, **KW)
+    assert summary.computed == [] and summary.skipped == 4 and summary.repaired == {}
+    assert_identical(copy, reference)
+
+
+@pytest.mark.parametrize("record", ['{"sha256": [1, 2]}', '[]', '{"sha256": {"rms_body_acc": 5}}',
+                                    '{"block": [1, 0, 0, 0]}', '"text"', '\x00\xff'])
+def test_a_malformed_checksum_record_marks_its_block_for_recomputing(copy, reference, record):
+    path = Path(copy) / "_jaxhump" / "chunks" / "1.0.0.0.json"
+    path.write_bytes(record.encode("latin-1"))
+    with pytest.warns(RuntimeWarning, match=r"1\.0\.0\.0 \(checksum record"):
+        ds = jaxhump.open_sweep(copy)
+    assert not ds.isel(speed=1)["done"].any()
+    with pytest.warns(RuntimeWarning, match=r"recomputed: 1\.0\.0\.0"):
+        summary = jaxhump.run_sweep(grid(), copy, **KW)
+    assert summary.computed == [(1, 0, 0, 0)] and summary.complete
+    assert_identical(copy, reference)
+
+
+@pytest.mark.parametrize("change", ["dtype", "chunks"])
+def test_a_variable_retyped_or_rechunked_outside_jaxhump_is_refused(copy, change):
+    meta = Path(copy) / "rms_body_acc" / "zarr.json"
+    data = json.loads(meta.read_text())
+    if change == "dtype":
+        data["data_type"] = "float32"
+        data["fill_value"] = "NaN"
+    else:
+        data["chunk_grid"]["configuration"]["chunk_shape"] = [2, 2, 1, 2]
+    meta.write_text(json.dumps(data))
+    for call in (lambda: jaxhump.open_sweep(copy), lambda: jaxhump.run_sweep(grid(), copy, **KW)):
+        with pytest.raises(jaxhump.SweepStoreError,
+                           match=r"changed outside jaxhump: its variable 'rms_body_acc'"):
+            call()
+    assert cli_main(CLI_ARGS + ["--out", str(copy)]) == 2
+
+
+def test_overwrite_refuses_a_store_with_a_users_file_deep_inside(copy):
+    for where in ("rms_body_acc/c/notes.txt", "_jaxhump/chunks/mine.csv", "speed/notes"):
+        path = Path(copy) / where
+        path.write_text("mine")
+        with pytest.raises(jaxhump.SweepStoreError, match=f"it holds {where}"):
+            jaxhump.run_sweep(grid(), copy, overwrite=True, **KW)
+        assert path.read_text() == "mine"
+        path.unlink()
+
+
 # ------------------------------------------------------------------ overwrite
 
 
@@ -326,6 +384,28 @@ def test_bad_out_paths_are_one_line_before_any_work(tmp_path, capsys, monkeypatc
         ["f"] + (["ro"] if os.geteuid() != 0 else []))
 
 
+def test_the_map_is_an_output_like_any_other(reference, tmp_path, capsys):
+    # Checked before the sweep: a wrong extension, and a file of the user's under its name.
+    with_plot = [a for a in CLI_ARGS if a != "--no-plot"]
+    store, png = tmp_path / "s.zarr", tmp_path / "map.png"
+    traces = jaxhump.sweep.engine.trace_count()
+    assert cli_main(with_plot + ["--out", str(store), "--plot", str(tmp_path / "m.jpg")]) == 2
+    assert "the map is a PNG file" in capsys.readouterr().err
+    png.write_text("mine")
+    assert cli_main(with_plot + ["--out", str(store), "--plot", str(png)]) == 2
+    assert "'map.png' there was not written by jaxhump" in capsys.readouterr().err
+    assert png.read_text() == "mine" and not store.exists()
+    assert jaxhump.sweep.engine.trace_count() == traces
+    # Its own map is replaced by the next run, and no staging folder is left beside it.
+    png.unlink()
+    shutil.copytree(reference, store)
+    for _ in range(2):
+        assert cli_main(with_plot + ["--out", str(store), "--plot", str(png)]) == 0
+        assert png.read_bytes()[:4] == b"\x89PNG"
+    assert sorted(p.name for p in tmp_path.iterdir()) == [".jaxhump-outputs.json", "map.png",
+                                                          "s.zarr"]
+
+
 # ------------------------------------------------------------------ kills
 
 KILLED = textwrap.dedent("""
@@ -438,7 +518,9 @@ def test_a_sweep_killed_at_any_instant_resumes_to_the_uninterrupted_store(
     summary = jaxhump.run_sweep(grid(), store, **KW)
     assert summary.repaired == {} and summary.complete, f"seed {nth}"
     assert summary.skipped == done_before
-    if stage in ("data", "record", "flag"):
+    if stage == "data":
         assert done_before == 1 and summary.computed[0] == (1, 0, 0, 0)
+    if stage in ("record", "flag"):  # the block's data is verified by its record: kept
+        assert done_before == 2 and (1, 0, 0, 0) not in summary.computed
     assert_identical(store, reference)
     assert [p.name for p in folder.iterdir()] == ["s.zarr"]  # leftovers cleaned

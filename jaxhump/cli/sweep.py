@@ -8,7 +8,6 @@ Over the seed's hump road (the default) the axes are `--speed`, `--width`, `--du
 
 from __future__ import annotations
 
-import os
 import sys
 import warnings
 from pathlib import Path
@@ -198,19 +197,23 @@ def _fail(message: str) -> int:
     return 1
 
 
-def _check_plot_path(png: Path) -> None:
-    """Refuse, before any work, a map path that cannot be written."""
+def _map_output(png: Path):
+    """The map's `OutputSet`, checked before any work: a PNG path whose folder can be
+    written, and no file there that jaxhump did not write."""
+    from .outputs import OutputSet
+
+    if png.suffix.lower() != ".png":
+        raise ValueError(f"--plot {str(png)!r}: the map is a PNG file; name a path ending "
+                         f"in .png")
     if png.is_dir():
         raise ValueError(f"--plot {str(png)!r} is a folder, not a PNG file path")
-    parent = png.parent
-    for folder in [parent, *parent.parents]:
+    for folder in png.parents:
         if folder.exists():
             if not folder.is_dir():
                 raise ValueError(f"--plot {str(png)!r} lies under {str(folder)!r}, a file")
-            if folder == parent and not os.access(folder, os.W_OK):
-                raise ValueError(f"--plot {str(png)!r}: the folder {str(folder)!r} is not "
-                                 f"writable")
             break
+    return OutputSet(png.parent, [png.name], kind=f"sweep map {png.name}",
+                     option="--plot").check()
 
 
 def run(args) -> int:
@@ -275,45 +278,51 @@ def run(args) -> int:
     check_output(out, args.overwrite)
     named = out if out.name else out.resolve()
     png = Path(args.plot) if args.plot else named.with_name(f"{named.stem}_{metric}.png")
-    if not args.no_plot:
-        _check_plot_path(png)
+    map_out = None if args.no_plot else _map_output(png)
 
     where = "" if street is None else (
         f" over a street of {len(street.humps)} {grid.layout.profile} hump(s)")
     print(f"sweep: {grid}{where}, chunk size {chunk_size}, store {args.out}")
     try:
-        with warnings.catch_warnings():
-            # The summary below reports failed points and repaired chunks in its own words.
-            warnings.filterwarnings("ignore", message=r".*(sweep point|checksum check)",
-                                    category=RuntimeWarning)
-            summary = run_sweep(
-                grid, args.out, vehicle=vehicle, road=None if street is not None else road,
-                settings=settings,
-                chunk_size=chunk_size, workers=workers, scheduler=args.scheduler,
-                overwrite=args.overwrite, progress=not args.no_progress,
-                max_chunks=args.max_chunks,
-            )
-    except (SweepStoreBusyError, SweepEngineError) as err:
-        return _fail(str(err))
-    except KeyboardInterrupt:
-        print(f"interrupted: the chunks finished so far are stored in {args.out}; run the same "
-              f"command again to resume")
-        return 130
-    if summary.repaired:
-        from ..sweep.store import describe_bad
+        try:
+            with warnings.catch_warnings():
+                # The summary below reports failed points and repaired chunks in its own words.
+                warnings.filterwarnings("ignore", message=r".*(sweep point|checksum check)",
+                                        category=RuntimeWarning)
+                summary = run_sweep(
+                    grid, args.out, vehicle=vehicle, road=None if street is not None else road,
+                    settings=settings,
+                    chunk_size=chunk_size, workers=workers, scheduler=args.scheduler,
+                    overwrite=args.overwrite, progress=not args.no_progress,
+                    max_chunks=args.max_chunks,
+                )
+        except (SweepStoreBusyError, SweepEngineError) as err:
+            return _fail(str(err))
+        except KeyboardInterrupt:
+            print(f"interrupted: the chunks finished so far are stored in {args.out}; run the same "
+                  f"command again to resume")
+            return 130
+        if summary.repaired:
+            from ..sweep.store import describe_bad
 
-        print(f"{len(summary.repaired)} stored chunk(s) failed their checksum check and were "
-              f"recomputed: {describe_bad(summary.repaired)}")
-    print(f"{len(summary.computed)} chunk(s) computed, {summary.skipped} already stored, "
-          f"{summary.n_chunks} in all (chunk shape {summary.block_shape}); "
-          f"{'complete' if summary.complete else 'incomplete: run again to resume'}")
-    if summary.n_failed:
-        print(f"{summary.n_failed} point(s) failed (solver_ok = False, metrics NaN), e.g. "
-              f"{summary.failed_points[:3]}")
-    if not args.no_plot:
-        from ..plots.sweep import plot_sweep_maps
+            print(f"{len(summary.repaired)} stored chunk(s) failed their checksum check and were "
+                  f"recomputed: {describe_bad(summary.repaired)}")
+        print(f"{len(summary.computed)} chunk(s) computed, {summary.skipped} already stored, "
+              f"{summary.n_chunks} in all (chunk shape {summary.block_shape}); "
+              f"{'complete' if summary.complete else 'incomplete: run again to resume'}")
+        if summary.n_failed:
+            print(f"{summary.n_failed} point(s) failed (solver_ok = False, metrics NaN), e.g. "
+                  f"{summary.failed_points[:3]}")
+        if map_out is not None:
+            from ..plots.sweep import plot_sweep_maps
 
-        plot_sweep_maps(out, metric, v_min=args.v_min, v_limit=args.v_limit,
-                        threshold=args.threshold, out=png)
-        print(f"wrote {png}")
-    return 0
+            with map_out:  # written whole, or not at all
+                if not summary.complete:  # a map of part of the grid
+                    map_out.mark_partial()
+                plot_sweep_maps(out, metric, v_min=args.v_min, v_limit=args.v_limit,
+                                threshold=args.threshold, out=map_out.path(png.name))
+            print(f"wrote {map_out.files[0]}")
+        return 0
+    finally:
+        if map_out is not None and not map_out.files:
+            map_out.discard()  # the run failed or stopped: no map, no staging folder left

@@ -17,10 +17,14 @@ Layout of a store folder (zarr format 3, written through xarray and zarr):
 
 Write order of a block: its data, then its record, then its `done` flag. Zarr's local store
 and this module write every file under a temporary name and rename it into place, so a kill
-at any instant leaves each file old or new, never half written. A block counts as stored only
-when its flag is set, its record is there and every variable's values hash to the recorded
-checksum; any other block is recomputed on resume, and `open_sweep` reports (and masks) a
-flagged block that fails the check.
+at any instant leaves each file old or new, never half written. A block counts as stored
+when its record is there and every variable's values hash to the recorded checksums; its
+flags are bookkeeping, rebuilt from that proof when they were lost (a damaged `done` chunk, a
+kill between the record and the flag). Any other block is recomputed on resume, and
+`open_sweep` reports (and masks) a block that fails the check while flagged or recorded as
+stored. A variable whose type or chunks were changed outside jaxhump is refused (it would
+fail its checksums forever), and `overwrite` deletes only a folder all of whose files zarr
+or jaxhump wrote.
 
 Stores of version 2 (before the metric registry named the sweep's metrics) are read by
 `open_sweep`, their `rms_acc` under the registry's name `rms_body_acc` (the same quantity,
@@ -41,6 +45,7 @@ import contextlib
 import hashlib
 import json
 import os
+import re
 import shutil
 import socket
 import uuid
@@ -147,9 +152,48 @@ def _is_store_dir(path: Path) -> tuple[bool, list[str]]:
             continue
         if (entry.is_dir() and not entry.is_symlink() and (entry / "zarr.json").is_file()
                 and (members is None or name in members)):
-            continue  # a variable, a coordinate or the bookkeeping group
+            # A variable, a coordinate or the bookkeeping group: all of its files must be.
+            foreign += _foreign_files(entry, book=name == _BOOK)
+            continue
         foreign.append(name + ("/" if entry.is_dir() else ""))
     return ours and not foreign, foreign
+
+
+# The files of a store's folders: zarr's (metadata, chunk keys, its temporary files) and the
+# bookkeeping's (checksum records, the lock, their temporary files).
+_ZARR_FILE = re.compile(r"zarr\.json|zarr\.[0-9a-f]{32}\.partial")
+_CHUNK_KEY = re.compile(r"\d+(\.[0-9a-f]{32}\.partial)?")
+_RECORD_FILE = re.compile(r"\.?\d+(\.\d+)*\.json(\.[0-9a-f]{12}\.partial)?")
+_LOCK_FILE = re.compile(r"lock|\.lock\.\d+\.[0-9a-f]{8}|lock\.stale-\d+")
+
+
+def _foreign_files(folder: Path, *, book: bool) -> list[str]:
+    """The entries under a store's variable (or bookkeeping) folder that zarr or jaxhump
+    did not write, as paths relative to the store."""
+    foreign = []
+    for root, dirs, files in os.walk(folder):
+        rel = Path(root).relative_to(folder)
+        parts = rel.parts
+        if book:
+            allowed = {(): _LOCK_FILE, ("chunks",): _RECORD_FILE}.get(parts)
+        else:
+            allowed = _CHUNK_KEY if parts[:1] == ("c",) else None
+        for name in files:
+            path = Path(root) / name
+            ok = not path.is_symlink() and (
+                _ZARR_FILE.fullmatch(name) or (allowed is not None and allowed.fullmatch(name)))
+            if not ok:
+                foreign.append(str(Path(folder.name, rel, name)))
+        for name in list(dirs):
+            path = Path(root) / name
+            ok = not path.is_symlink() and (
+                (book and parts == () and name == "chunks")
+                or (not book and (parts == () and name == "c"
+                                  or parts[:1] == ("c",) and name.isdigit())))
+            if not ok:
+                foreign.append(str(Path(folder.name, rel, name)) + "/")
+                dirs.remove(name)  # not walked: whatever is in it is not ours
+    return foreign
 
 
 def check_output(path: Path, overwrite: bool) -> str:
@@ -524,16 +568,38 @@ def _read_all(array, name, grid_shape, block, indices) -> tuple[np.ndarray, dict
     return out, errors
 
 
+def _read_record(path: Path, index, names) -> dict | str | None:
+    """A block's checksums `{variable: sha256}`; None when there is no record; a reason
+    (str) when the record cannot be read or is not a record of this store's variables."""
+    try:
+        text = _record_path(path, index).read_bytes()
+    except FileNotFoundError:
+        return None
+    except OSError as err:
+        return f"checksum record unreadable ({err.strerror})"
+    try:
+        digests = json.loads(text)["sha256"]  # bytes that are not UTF-8: a ValueError
+    except (ValueError, KeyError, TypeError):
+        return "checksum record unreadable"
+    if not (isinstance(digests, dict) and all(isinstance(digests.get(n), str) for n in names)):
+        return "checksum record malformed"
+    return digests
+
+
 def verify_store(path: Path, job: dict):
-    """Check every block of the store against its flag, its record and its checksums.
+    """Check every block of the store against its checksum record (and its flags).
+
+    A block is stored when its record is there and every variable's values hash to the
+    recorded checksums: the record is written after the data and before the `done` flag,
+    so a block whose flags were lost (a damaged `done` chunk, a kill after the record) is
+    rebuilt from its verified data rather than recomputed.
 
     Returns:
-        (good, bad, arrays): `good` a bool array over blocks (stored and verified); `bad`
-        {block index: reason} for blocks flagged as stored that fail the check or whose data
-        cannot be read; `arrays` {name: numpy array} of every variable as read.
-
-    Raises:
-        SweepStoreError: the `done` record cannot be read.
+        (good, bad, arrays, reflag): `good` a bool array over blocks (stored and verified);
+        `bad` {block index: reason} for blocks that fail the check and were flagged, or
+        recorded, as stored, or whose data cannot be read; `arrays` {name: numpy array} of
+        every variable as read, `done` as it should be (True exactly on the good blocks);
+        `reflag` the block indices whose stored `done` differs from that.
     """
     import itertools
 
@@ -545,42 +611,39 @@ def verify_store(path: Path, job: dict):
     indices = list(itertools.product(*(range(n) for n in counts)))
     group = zarr.open_group(path, mode="r", zarr_format=3)
     names = data_vars(job["settings"]["metrics"])
-    try:
-        done = np.asarray(group["done"][...], dtype=bool)
-    except Exception as err:  # noqa: BLE001 - zarr and its codecs raise several types
-        raise SweepStoreError(
-            f"{_show(path)} is corrupt: its 'done' record is unreadable ({type(err).__name__}: "
-            f"{err}); delete the store or use overwrite=True (--overwrite)"
-        ) from None
-    arrays, unreadable = {"done": done}, {}
+    done, done_errors = _read_all(group["done"], "done", grid_shape, block, indices)
+    done = done.astype(bool)
+    arrays, unreadable = {}, {}
     for name in names:
         arrays[name], errors = _read_all(group[name], name, grid_shape, block, indices)
         for index, err in errors.items():
             unreadable.setdefault(index, f"{name} unreadable ({err})")
     good = np.zeros(counts, dtype=bool)
-    bad = {}
+    bad, reflag = {}, []
     for index in indices:
         sl = block_slices(grid_shape, block, index)
         flags = done[sl]
+        flagged = index in done_errors or bool(flags.any())
+        record = _read_record(path, index, names)
         if index in unreadable:
-            bad[index] = unreadable[index]
-            continue
-        if not flags.any():
-            continue  # not computed yet (or its write was cut before the flag)
-        if not flags.all():
-            bad[index] = "done flag set on part of the block"
-            continue
-        try:
-            digests = json.loads(_record_path(path, index).read_text())["sha256"]
-        except (OSError, ValueError, KeyError, TypeError):
-            bad[index] = "checksum record missing or unreadable"
-            continue
-        wrong = [n for n in names if digests.get(n) != _digest(arrays[n][sl], n)]
-        if wrong:
-            bad[index] = f"{', '.join(wrong)} do(es) not match the checksum"
-        else:
-            good[index] = True
-    return good, bad, arrays
+            if flagged or record is not None:
+                bad[index] = unreadable[index]
+        elif isinstance(record, dict):
+            wrong = [n for n in names if record[n] != _digest(arrays[n][sl], n)]
+            if wrong:
+                bad[index] = f"{', '.join(wrong)} do(es) not match the checksum"
+            else:
+                good[index] = True
+        elif isinstance(record, str):
+            bad[index] = record
+        elif flagged:
+            bad[index] = ("done flag unreadable" if index in done_errors
+                          else "checksum record missing")
+        if index in done_errors or np.any(flags != good[index]):
+            reflag.append(index)
+        done[sl] = good[index]
+    arrays["done"] = done
+    return good, bad, arrays, reflag
 
 
 def describe_bad(bad: dict) -> str:
@@ -640,6 +703,19 @@ def _open_unverified(path: Path):
     missing += [c for c in grid if c not in ds.coords]
     if missing:
         raise SweepStoreError(f"{_show(path)} is corrupt: variables {missing} are missing")
+    block = tuple(job.get("block", ()))
+    for name in store_vars(metrics):
+        # A variable re-typed or re-chunked outside jaxhump would fail its checksums at
+        # every resume, and be recomputed forever: refused instead.
+        stored = np.dtype(ds[name].encoding.get("dtype", ds[name].dtype))
+        chunks = tuple(ds[name].encoding.get("chunks") or ())
+        if stored != _dtype(name) or chunks != block:
+            raise SweepStoreError(
+                f"{_show(path)} was changed outside jaxhump: its variable {name!r} is stored "
+                f"as {stored} in chunks {chunks}, a sweep store holds {_dtype(name)} in "
+                f"chunks {block} (the sweep's blocks); use overwrite=True (--overwrite) to "
+                f"recompute it, or another output folder"
+            )
     for name, values in grid.items():
         try:
             stored = np.asarray(ds[name].values, dtype=float)
@@ -660,8 +736,9 @@ def open_sweep(store, *, verify: bool = True) -> "xarray.Dataset":  # noqa: F821
 
     Points whose `done` is False are not computed yet (their metrics are NaN); points with
     `solver_ok` False failed (metrics NaN) and are listed by the sweep's summary. Every
-    block flagged as stored is checked against its SHA-256 record; a block that fails (a
-    chunk file deleted, truncated, overwritten) is never read as data: its points get
+    block is checked against its SHA-256 record (`done` is set from that check, so lost
+    flags are rebuilt); a block that fails (a chunk file deleted, truncated, overwritten, a
+    record damaged) is never read as data: its points get
     `done = False`, NaN metrics and `solver_ok = False`, the attribute `bad_chunks` names
     it and a `RuntimeWarning` is issued (running the sweep again recomputes it). A store of
     version 2 is read with its `rms_acc` under the registry's name `rms_body_acc` (a
@@ -688,13 +765,14 @@ def open_sweep(store, *, verify: bool = True) -> "xarray.Dataset":  # noqa: F821
     ds, job = _open_unverified(path)
     if not verify:
         return _renamed(ds, path)
-    good, bad, arrays = verify_store(path, job)
+    good, bad, arrays, reflag = verify_store(path, job)
     ds.attrs["bad_chunks"] = [f"{'.'.join(map(str, k))} ({v})" for k, v in sorted(bad.items())]
-    if not bad:
+    if not bad and not reflag:
         return _renamed(ds, path)
-    warnings.warn(f"sweep store {_show(path)}: {len(bad)} block(s) fail their checksum check "
-                  f"and are masked (done = False): {describe_bad(bad)}; run the sweep again "
-                  f"to recompute them", RuntimeWarning, stacklevel=2)
+    if bad:
+        warnings.warn(f"sweep store {_show(path)}: {len(bad)} block(s) fail their checksum "
+                      f"check and are masked (done = False): {describe_bad(bad)}; run the "
+                      f"sweep again to recompute them", RuntimeWarning, stacklevel=2)
     grid_shape = _grid_shape(job)
     block = tuple(job["block"])
     for index in bad:
@@ -747,7 +825,15 @@ def open_for_resume(path: Path, job: dict):
         )
     lock = StoreLock(path).acquire()
     try:
-        good, bad, _ = verify_store(path, job)
+        good, bad, arrays, reflag = verify_store(path, job)
+        if reflag:  # flags lost or left behind: set them from the verified data
+            import zarr
+
+            done = zarr.open_group(path, mode="r+", zarr_format=3)["done"]
+            grid_shape, block = _grid_shape(job), tuple(job["block"])
+            for index in reflag:
+                sl = block_slices(grid_shape, block, index)
+                done[sl] = arrays["done"][sl]
     except BaseException:
         lock.release()
         raise
