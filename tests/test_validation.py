@@ -600,6 +600,9 @@ def test_toml_parameters_are_refused_by_name(toml, words):
     (["--vehicle", "m_b=heavy"], "vehicle parameter m_b = 'heavy' is not a number"),
     (["--road", "s1=nan"], "road s1 = nan m is outside"),
     (["--road", "corner_width=0.5"], "road corner_width = 0.5 m is outside"),
+    (["--dt", "10"], "--dt = 10 s is outside the accepted range (0, 0.01] s"),
+    (["--rtol", "5"], "--rtol = 5 is outside the accepted range (0, 0.1]"),
+    (["--speed", "1e9"], "--speed = 1e+09 km/h is outside the accepted range (0, 500] km/h"),
 ])
 def test_cli_reports_one_line_and_exit_2(capsys, extra, words):
     with tempfile.TemporaryDirectory() as tmp:
@@ -624,6 +627,12 @@ def test_cli_reports_one_line_and_exit_2(capsys, extra, words):
     (lambda: jaxhump.Street.equally_spaced(jaxhump.RoundTop(), 10**6, 20.0),
      "n_humps = 1000000 humps is outside the accepted range [1, 1000]"),
     (lambda: jaxhump.Street.seed(h=5.0), "Street.seed h = 5 m is outside the accepted range"),
+    (lambda: jaxhump.simulate(VEH, ROAD, 30.0, 0.5, rtol=5.0),
+     "rtol = 5 is outside the accepted range (0, 0.1]"),
+    (lambda: jaxhump.simulate(VEH, ROAD, 30.0, 0.5, dt=10.0),
+     "dt = 10 s is outside the accepted range (0, 0.01] s"),
+    (lambda: jaxhump.scan_speeds(VEH, ROAD, [30.0], t_end=2.0, atol=1.0),
+     "atol = 1 is outside the accepted range (0, 0.01]"),
 ])
 def test_work_that_cannot_fit_is_refused_with_its_estimate_before_any_work(call, words):
     # Before any compilation, but for the passage's estimate: it needs the road's exit time.

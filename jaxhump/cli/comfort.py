@@ -67,11 +67,11 @@ def register(sub) -> None:
 
 
 def _speed_grid(lo, hi, step):
-    from ..core.validation import check_real
+    from ..core.validation import SPEED_MAX_KMH, check_real
     from .scan import speed_grid
 
     check_real("--speeds FROM", lo, lo=0.0, lo_open=True, unit="km/h")
-    check_real("--speeds TO", hi, lo=lo, lo_open=True, unit="km/h")
+    check_real("--speeds TO", hi, lo=lo, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
     check_real("--speeds STEP", step, lo=0.0, lo_open=True, hi=hi - lo, unit="km/h")
     return speed_grid(lo, hi, step, "--speeds STEP")
 

@@ -54,10 +54,10 @@ def speed_range(v_min: float, v_max: float, step: float):
     """Speeds v_min, v_min + step, ... up to v_max (included within 1e-9 of a step), km/h."""
     import numpy as np
 
-    from ..core.validation import check_real
+    from ..core.validation import SPEED_MAX_KMH, check_real
 
     check_real("--v-min", v_min, lo=0.0, lo_open=True, unit="km/h")
-    check_real("--v-max", v_max, lo=float(v_min), unit="km/h")
+    check_real("--v-max", v_max, lo=float(v_min), hi=SPEED_MAX_KMH, unit="km/h")
     check_real("--step", step, lo=0.0, lo_open=True, unit="km/h")
     return np.round(speed_grid(v_min, v_max, step, "--step"), 10)
 
@@ -90,7 +90,7 @@ def run(args) -> int:
     names += [f"panel_{v:g}kmh.png" for v in panels]
     # The folder first: it needs no JAX, and a run that fails later leaves it as it was.
     with OutputSet(args.out, names, kind="scan") as outs:
-        from ..core.validation import check_int, check_real
+        from ..core.validation import SPEED_MAX_KMH, check_int, check_real
 
         speeds = speed_range(args.v_min, args.v_max, args.step)
         check_real("--t-end", args.t_end, lo=0.0, lo_open=True, unit="s")
@@ -111,7 +111,7 @@ def run(args) -> int:
         vehicle, road = params_from_args(args)
         road = road_from_args(args, road, periodic=True)
         for v in panels:
-            check_real("--panels", v, lo=0.0, lo_open=True, unit="km/h")
+            check_real("--panels", v, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH, unit="km/h")
 
         from ..analysis.classify import motion_regions
         from ..analysis.scan import save_scan, scan_speeds

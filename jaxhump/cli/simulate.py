@@ -59,9 +59,10 @@ def run(args) -> int:
     # The folder first: it needs no JAX, and a run that fails later leaves it as it was.
     with OutputSet(args.out, [f"{stem}.npz", f"{stem}.png"],
                    kind=f"simulate {args.speed:g} km/h") as outs:
-        from ..core.validation import check_real
+        from ..core.validation import SPEED_MAX_KMH, check_real
 
-        check_real("--speed", args.speed, lo=0.0, lo_open=True, unit="km/h")
+        check_real("--speed", args.speed, lo=0.0, lo_open=True, hi=SPEED_MAX_KMH,
+                   unit="km/h")
         check_real("--t-end", args.t_end, lo=0.0, lo_open=True, unit="s")
         check_real("--dt-save", args.dt_save, lo=0.0, lo_open=True, hi=args.t_end, unit="s")
         solver = solver_kwargs(args)
