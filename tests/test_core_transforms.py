@@ -143,8 +143,8 @@ SIM_CASES = [
     (dict(t0=2.0), r"t_end = 1 s is outside the accepted range \(2, inf\) s \(after t0\)"),
     (dict(t0=float("nan")), r"t0 = nan"),
     (dict(t_end=-1.0), r"t_end = -1 s is outside the accepted range \(0, inf\) s \(after t0\)"),
-    (dict(dt=-1e-3), r"dt = -0.001 s is outside the accepted range \(0, inf\)"),
-    (dict(rtol=0.0), r"rtol = 0 is outside the accepted range \(0, inf\)"),
+    (dict(dt=-1e-3), r"dt = -0.001 s is outside the accepted range \(0, 0.01\] s"),
+    (dict(rtol=0.0), r"rtol = 0 is outside the accepted range \(0, 0.1\]"),
     (dict(ts=[0.0, 0.5, 0.2]), r"ts must be non-decreasing"),
     (dict(ts=[0.0, 0.5, 1.5]), r"ts = 1.5 \(in an array of shape \(3,\)\) s is outside .*\[0, 1\]"),
     (dict(max_steps=0), r"max_steps = 0 is outside the accepted range: an integer >= 1"),
@@ -191,10 +191,12 @@ def test_step_limit_raises_solver_error():
 
 
 def test_diverging_fixed_step_raises_solver_error():
-    # RK4 with a step far beyond its stability limit for the 4.9 Hz wheel hop.
+    # RK4 with a step of 10 ms (the longest accepted) far beyond its stability limit for the
+    # wheel hop on tyres of 1e8 N/m (some 1600 rad/s).
+    stiff = dataclasses.replace(VEH, k_f1=1e8, k_r1=1e8)
     with pytest.raises(jaxhump.SolverError,
-                       match="non-finite or left any physical bound .* at 54 km/h"):
-        jaxhump.simulate(VEH, ROAD, 54.0, 20.0, dt=0.3, dt_save=0.3)
+                       match=r"left its physical bound: \w+ = \S+ at t = .* at 54 km/h"):
+        jaxhump.simulate(stiff, ROAD, 54.0, 5.0, dt=0.01, dt_save=0.01)
 
 
 def test_failures_raise_under_jit_too():
@@ -208,7 +210,8 @@ def test_failures_raise_under_jit_too():
 
     @jax.jit
     def diverging(v):
-        return jaxhump.simulate(VEH, ROAD, v, 20.0, dt=0.3, dt_save=0.3, max_humps=8).ys
+        stiff = dataclasses.replace(VEH, k_f1=1e8, k_r1=1e8)  # see the test above
+        return jaxhump.simulate(stiff, ROAD, v, 5.0, dt=0.01, dt_save=0.01, max_humps=8).ys
 
     with pytest.raises(Exception, match="non-finite"):
         jax.block_until_ready(diverging(54.0))

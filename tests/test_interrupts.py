@@ -6,7 +6,8 @@ left behind.
 Each command runs as a user runs it, in a subprocess, and gets one SIGINT at a random
 instant (seeded; the seed is in the failure message) after its output folder was checked,
 so the signal lands in the computation or in the writing. The sweep's store, which resumes
-rather than writes a final result, is tested with kills of its own in test_sweep_store.
+rather than writes a final result, is tested with kills of its own in test_sweep_store;
+here its map, which is a final result, is checked.
 """
 
 import os
@@ -20,6 +21,7 @@ import numpy as np
 import pytest
 import xarray as xr
 
+import jaxhump
 from jaxhump.cli.outputs import OutputSet, partial_name
 
 SEED = random.randrange(2**31)
@@ -39,6 +41,26 @@ COMMANDS = {
                   "--starts", "1", "--steps", "400", "--no-lyapunov"],
                  ["history.npz", "design.json", "report.html"]),
 }
+
+
+def test_ctrl_c_during_a_sweep_leaves_a_resumable_store_and_no_map(tmp_path):
+    delay = random.Random(f"{SEED}-sweep").uniform(1.0, 7.0)
+    what = f"sweep interrupted {delay:.2f} s after its start (seed {SEED})"
+    store, png = tmp_path / "s.zarr", tmp_path / "map.png"
+    argv = ["sweep", "--speed", "20:80:2", "--width", "0.9,1.1", "--duty", "0.5", "--height",
+            "0.02", "--t-end", "3", "--t-transient", "1", "--dt", "0.001", "--chunk-size",
+            "8", "--workers", "0", "--no-progress", "--plot", str(png), "--out", str(store)]
+    proc = subprocess.Popen([sys.executable, "-m", "jaxhump.cli", *argv],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    time.sleep(delay)
+    proc.send_signal(signal.SIGINT)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode in (0, 130, -signal.SIGINT), f"{what}: {stderr[-2000:]}"
+    if proc.returncode != 0:
+        assert not png.exists(), what
+    if store.exists():
+        assert jaxhump.open_sweep(store).attrs["bad_chunks"] == [], what
+    assert not list(tmp_path.glob(".jaxhump-staging-*")), what
 
 
 def _interrupt(argv, out, delay, *, twice=False):

@@ -164,15 +164,15 @@ def test_a_street_of_round_top_humps():
 
 
 def test_a_diverging_integration_is_reported():
-    # Humps 60 m apart at 20-30 km/h: a period of 7-11 s, and steps of 0.5 s, far beyond
-    # RK4's stability limit for the wheel hop (about 60 rad/s).
-    veh = jaxhump.Vehicle()
+    # Tyres of 1e8 N/m: a wheel hop of some 1600 rad/s, and steps of 10 ms (the longest
+    # accepted) far beyond RK4's stability limit for it (2.8 / 1600 s).
+    veh = jaxhump.Vehicle(k_f1=1e8, k_r1=1e8)
     road = jaxhump.Street.periodic(jaxhump.RoundTop(), 60.0)
     kw = dict(t_end=25.0, samples_per_period=1, progress=False, classify=False)
     with pytest.raises(jaxhump.SolverError, match="non-finite or left any physical bound .fixed steps.*smaller dt"):
-        jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5), **kw)
+        jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.01), **kw)
     with pytest.warns(UserWarning):
-        ds = jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.5),
+        ds = jaxhump.scan_speeds(veh, road, [20.0, 30.0], options=fixed(0.01),
                                  on_failure="nan", **kw)
     assert np.all(ds.failed.values == 1) and np.all(np.isnan(ds.poincare.values))
 

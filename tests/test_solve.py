@@ -33,7 +33,7 @@ class FlatRoad(jaxhump.AbstractRoad):
 
 
 @pytest.mark.parametrize("kwargs, error, message", [
-    (dict(rtol=0.0), ValueError, r"rtol = 0 is outside the accepted range \(0, inf\)"),
+    (dict(rtol=0.0), ValueError, r"rtol = 0 is outside the accepted range \(0, 0.1\]"),
     (dict(atol=-1.0), ValueError, r"atol = -1 is outside"),
     (dict(dt=0.0), ValueError, r"dt = 0 s is outside"),
     (dict(smoothing=-1e-3), ValueError, r"smoothing = -0.001 is outside"),

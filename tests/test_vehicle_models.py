@@ -201,10 +201,20 @@ def test_a_run_that_leaves_any_physical_bound_is_reported_failed_not_returned():
     # From 0.1 m the state grows past 1 km (1e5 m) and stays finite: as a run with a fixed
     # step too long for its model does.
     for opts in ({}, {"dt": 1e-3}):  # adaptive steps and fixed ones
-        with pytest.raises(jaxhump.SolverError, match="left any physical bound"):
+        with pytest.raises(jaxhump.SolverError, match="left its physical bound"):
             jaxhump.simulate(_Runaway(), jaxhump.Street.seed(), 36.0, 1.5, x0=[0.1, 0.0],
                              **opts)
     # Below the bound the same model runs and is returned.
     res = jaxhump.simulate(_Runaway(), jaxhump.Street.seed(), 36.0, 0.3, x0=[0.1, 0.0])
     assert bool(res.ok) and float(res.ys[-1, 0]) == pytest.approx(0.1 * np.exp(9.2 * 0.3),
                                                                   rel=1e-6)
+
+
+def test_every_model_bounds_every_state():
+    for model in (jaxhump.Vehicle(), jaxhump.QuarterCar(), _Runaway()):
+        bounds = model.state_bounds
+        assert len(bounds) == model.n_states and all(b > 0 for b in bounds)
+    # Displacements and the pitch angle have tighter bounds than the rates.
+    assert dict(zip(jaxhump.STATE_NAMES, jaxhump.Vehicle().state_bounds)) == {
+        "x_b": 10.0, "xdot_b": 1000.0, "theta": 1.5, "thetadot": 1000.0,
+        "x_f": 10.0, "xdot_f": 1000.0, "x_r": 10.0, "xdot_r": 1000.0}

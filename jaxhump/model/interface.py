@@ -27,6 +27,17 @@ import jax.numpy as jnp
 __all__ = ["AbstractVehicleModel"]
 
 
+#: The default bound of every state entry (m, m/s, rad, rad/s): no vehicle on humps of at
+#: most 0.3 m comes near it (a wheel's rate is at most the speed times the steepest ramp,
+#: some 200 m/s at 500 km/h on the seed's 1:0.6 ramps).
+STATE_BOUND = 1000.0
+#: The bound of a displacement, m: a body or a wheel 10 m from its rest over humps of at
+#: most 0.3 m means the run has left any physical meaning.
+DISPLACEMENT_BOUND = 10.0
+#: The bound of an angle, rad (86 degrees: a body standing on its end).
+ANGLE_BOUND = 1.5
+
+
 class AbstractVehicleModel(eqx.Module):
     """A vehicle model: its parameters and the equations of its motion over a road.
 
@@ -63,6 +74,14 @@ class AbstractVehicleModel(eqx.Module):
     def n_states(self) -> int:
         """Length of the state."""
         return len(self.state_names)
+
+    @property
+    def state_bounds(self) -> tuple[float, ...]:
+        """The largest |entry| of each state a run may reach (SI units, from the static
+        equilibrium): a run beyond any of them has left the model's physical meaning (it
+        diverged, or a fixed step was too long) and is reported failed. Default
+        `STATE_BOUND` for every entry; a model gives tighter ones where it can."""
+        return (STATE_BOUND,) * self.n_states
 
     @property
     def has_pitch(self) -> bool:

@@ -20,7 +20,7 @@ import jax.numpy as jnp
 from jaxtyping import Array, Float
 
 from ..core.validation import check_real, to_real
-from .interface import AbstractVehicleModel
+from .interface import DISPLACEMENT_BOUND, STATE_BOUND, AbstractVehicleModel
 from .vector_field import _damper
 
 __all__ = ["QuarterCar"]
@@ -99,6 +99,11 @@ class QuarterCar(AbstractVehicleModel):
     @property
     def state_names(self) -> tuple[str, ...]:
         return ("x_b", "xdot_b", "x_w", "xdot_w")
+
+    @property
+    def state_bounds(self) -> tuple[float, ...]:
+        """10 m for the displacements, 1000 for the rates (SI)."""
+        return (DISPLACEMENT_BOUND, STATE_BOUND, DISPLACEMENT_BOUND, STATE_BOUND)
 
     @property
     def wheelbase(self) -> float:

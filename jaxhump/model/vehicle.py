@@ -15,7 +15,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ..core.validation import check_real, to_real
-from .interface import AbstractVehicleModel
+from .interface import ANGLE_BOUND, DISPLACEMENT_BOUND, STATE_BOUND, AbstractVehicleModel
 from .suspension import as_flag, check_vehicle_options
 
 __all__ = ["Vehicle", "StaticDeflections", "STATE_NAMES"]
@@ -158,6 +158,12 @@ class Vehicle(AbstractVehicleModel):
     def state_names(self) -> tuple[str, ...]:
         """`STATE_NAMES`: `[x_b, xdot_b, theta, thetadot, x_f, xdot_f, x_r, xdot_r]`."""
         return STATE_NAMES
+
+    @property
+    def state_bounds(self) -> tuple[float, ...]:
+        """10 m for the displacements, 1.5 rad for the pitch, 1000 for the rates (SI)."""
+        d, a, r = DISPLACEMENT_BOUND, ANGLE_BOUND, STATE_BOUND
+        return (d, r, a, r, d, r, d, r)
 
     @property
     def has_pitch(self) -> bool:

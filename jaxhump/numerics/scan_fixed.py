@@ -54,7 +54,7 @@ from ..core.trig import computed_once
 from ..model.vector_field import ModelArgs, vector_field
 from ..model.vehicle import Vehicle
 from ..road.abstract import AbstractRoad
-from .solve import STATE_BOUND, SolverOptions, _Inputs, erk_coefficients, erk_step
+from .solve import SolverOptions, _Inputs, erk_coefficients, erk_step
 from .traces import stored_jit
 
 __all__ = ["FixedProtocol", "device_mesh", "phase_grid", "scan_chunk_fixed",
@@ -183,6 +183,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
     period = road.hump_period(speeds_ms)
     origin = road.phase_origin
     wheelbase = vehicle.wheelbase
+    bounds = jnp.asarray(vehicle.state_bounds)[:, None]  # states are rows below
     n_periods = m_first + counts - 1.0 - k_start
     j_chunk = jnp.max(n_periods)
     last_recorded = m_first + counts - 2.0
@@ -318,7 +319,7 @@ def _chunk(vehicle: Vehicle, road: AbstractRoad, speeds_ms, y0s, m_first, counts
         else:
             y_new, (y_nodes, acc) = jax.lax.scan(step, y, (t_i, h, u))
             n_taken = n_steps
-        good = jnp.all(jnp.abs(y_new) <= STATE_BOUND, axis=0)  # NaN compares False too
+        good = jnp.all(jnp.abs(y_new) <= bounds, axis=0)  # NaN compares False too
         recorded = active & good & (k >= m_first) & (k <= last_recorded)
         w = jnp.where(recorded[None, :], is_sample[:, None], 0.0)
         # The last sample is the period's end. The body's acceleration does not depend on

@@ -16,8 +16,7 @@ from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real, check_record
 from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
 from .solve import (
-    STATE_BOUND,
-    TRACED_MAX_HUMPS,
+        TRACED_MAX_HUMPS,
     SimulationResult,
     SolverError,
     SolverOptions,
@@ -89,7 +88,8 @@ def solver_options(options, *, solver=None, rtol=None, atol=None, dt=None, max_s
     return options
 
 
-def raise_if_failed(result: SimulationResult, speed_kmh, max_steps: int, traced: bool):
+def raise_if_failed(result: SimulationResult, vehicle: AbstractVehicleModel, speed_kmh,
+                    max_steps: int, traced: bool):
     """Raise `SolverError` (or, under a transform, an `eqx.error_if`) for a failed solve."""
     if traced:
         ys = eqx.error_if(
@@ -103,11 +103,24 @@ def raise_if_failed(result: SimulationResult, speed_kmh, max_steps: int, traced:
         raise SolverError(describe_failure(result.result, float(speed_kmh), max_steps))
     if not bool(result.ok):
         raise SolverError(
-            f"the state became non-finite or left any physical bound (|state| > "
-            f"{STATE_BOUND:g} in SI units) at {float(speed_kmh):g} km/h (the model diverged; "
-            f"try a smaller dt or adaptive steps)"
+            f"the state {_left_bound(result, vehicle)} at {float(speed_kmh):g} km/h (the "
+            f"model diverged; try a smaller dt or adaptive steps)"
         )
     return result
+
+
+def _left_bound(result: SimulationResult, vehicle: AbstractVehicleModel) -> str:
+    """Which state entry left its physical bound first, in words."""
+    ys = np.asarray(result.ys)
+    bounds = np.asarray(vehicle.state_bounds)
+    beyond = ~(np.abs(ys) <= bounds)  # NaN is beyond too
+    if not beyond.any():
+        return "gave a non-finite acceleration"
+    i, j = np.argwhere(beyond)[0]
+    value = "non-finite" if not np.isfinite(ys[i, j]) else f"{ys[i, j]:.3g}"
+    return (f"left its physical bound: {vehicle.state_names[j]} = {value} at "
+            f"t = {float(np.asarray(result.ts)[i]):.4g} s (|{vehicle.state_names[j]}| <= "
+            f"{bounds[j]:g} in SI units)")
 
 
 _simulate_core = eqx.filter_jit(solve)
@@ -212,4 +225,4 @@ def simulate(
     else:  # Ctrl-C at the command line is heard while the solve runs
         res = wait_for(lambda: jax.block_until_ready(_simulate_core(*args)))
     res = eqx.tree_at(lambda r: r.speed_kmh, res, jnp.asarray(speed_kmh, dtype=float))
-    return raise_if_failed(res, speed_kmh, options.max_steps, traced)
+    return raise_if_failed(res, vehicle, speed_kmh, options.max_steps, traced)

@@ -27,7 +27,7 @@ from jaxtyping import Array, Bool, Float, Int
 
 from ..core.trig import computed_once
 from ..core.validation import KMH_TO_MS, check_int, check_solver_options
-from ..model.interface import AbstractVehicleModel
+from ..model.interface import STATE_BOUND, AbstractVehicleModel
 from ..model.vector_field import (
     ModelArgs,
     accelerations,
@@ -307,8 +307,8 @@ class SimulationResult(eqx.Module):
         speed_kmh: forward speed, km/h.
         num_steps: accepted solver steps.
         result: diffrax's result code (`diffrax.RESULTS`).
-        ok: True when the solver succeeded, every state is finite and within
-            `STATE_BOUND` and every acceleration is finite.
+        ok: True when the solver succeeded, every state is finite and within the model's
+            `state_bounds` and every acceleration is finite.
         has_pitch: whether the model's body pitches (states 2 and 3 are its angle and
             rate; `AbstractVehicleModel.has_pitch`), static.
     """
@@ -387,23 +387,17 @@ def solve(vehicle: AbstractVehicleModel, road: AbstractRoad, speed_ms, y0, t0, t
                    sol.stats["num_accepted_steps"], sol.result == diffrax.RESULTS.successful)
 
 
-#: The largest state entry a run may reach (m, m/s, rad, rad/s from the static equilibrium):
-#: no vehicle on humps of at most 0.3 m comes near it (a wheel's rate is at most the speed
-#: times the steepest ramp, some 200 m/s at 500 km/h on the seed's 1:0.6 ramps), so a run
-#: beyond it has diverged (a fixed step too long for the model) and is reported failed,
-#: not returned as a result.
-STATE_BOUND = 1000.0
 
 
 def _result(vehicle, road, speed_ms, ts, ys, dys, result, num_steps,
             solved) -> SimulationResult:
     """The `SimulationResult` of a solve: `dys` the vector field at the saved states, `ok`
-    where `solved`, every state is finite and within `STATE_BOUND` and every acceleration is
-    finite."""
+    where `solved`, every state is finite and within the model's `state_bounds` and every
+    acceleration is finite."""
     body_acc, pitch_acc = vehicle.body_accelerations(dys)
     ok = (
         solved
-        & jnp.all(jnp.abs(ys) <= STATE_BOUND)
+        & jnp.all(jnp.abs(ys) <= jnp.asarray(vehicle.state_bounds))
         & jnp.all(jnp.isfinite(body_acc))
         & jnp.all(jnp.isfinite(pitch_acc))
     )
