@@ -252,11 +252,18 @@ TRACED_MAX_HUMPS = 512
 
 def humps_bound(road: AbstractRoad, vehicle: AbstractVehicleModel, speed_ms, t0, t1,
                 traced: int = TRACED_MAX_HUMPS) -> int:
-    """The road's `humps_bound` over `[t0, t1]` (s), or `traced` where it depends on tracers."""
+    """The road's `humps_bound` over `[t0, t1]` (s), rounded up to a power of two, or
+    `traced` where it depends on tracers.
+
+    The bound sizes an array of the compiled solve, so each new value compiles it again:
+    rounded up, runs at other speeds or over other spans reuse one compilation (the kinks
+    listed past the span's end change nothing).
+    """
     try:
-        return road.humps_bound(speed_ms, vehicle.wheelbase, t0, t1)
+        bound = int(road.humps_bound(speed_ms, vehicle.wheelbase, t0, t1))
     except (jax.errors.ConcretizationTypeError, jax.errors.TracerArrayConversionError):
         return traced
+    return 0 if bound <= 0 else 1 << (bound - 1).bit_length()
 
 
 class KinkTimes(eqx.Module):
