@@ -126,6 +126,14 @@ def _left_bound(result: SimulationResult, vehicle: AbstractVehicleModel) -> str:
 _simulate_core = eqx.filter_jit(solve)
 
 
+def _save_length(n: int) -> int:
+    """`n` rounded up to eight lengths per octave (at most 1/8 more): 2001 -> 2048."""
+    if n <= 16:
+        return n
+    unit = 1 << (n.bit_length() - 4)
+    return -(-n // unit) * unit
+
+
 def simulate(
     vehicle: AbstractVehicleModel,
     road: AbstractRoad,
@@ -219,10 +227,21 @@ def simulate(
         bound = humps_bound(road, vehicle, speed_ms, float(t0), float(np.asarray(ts)[-1]))
     span = float(t_end) - float(t0) if not is_traced(t_end, t0) else 20.0
     options = options.resolved(span=span, max_humps=bound)
-    args = (vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1], ts, options)
     if traced:
-        res = _simulate_core(*args)
-    else:  # Ctrl-C at the command line is heard while the solve runs
+        res = _simulate_core(vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float),
+                             ts[-1], ts, options)
+    else:
+        # The save times' count is a shape of the compiled solve: padded to one of a few
+        # lengths (with copies of the last time, saved from the final state), runs of
+        # other durations and speeds reuse one compilation, and the padding is cut off.
+        n_save = ts.shape[0]
+        padded = jnp.concatenate([ts, jnp.full(_save_length(n_save) - n_save, ts[-1])])
+        args = (vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1], padded,
+                options)
+        # Ctrl-C at the command line is heard while the solve runs.
         res = wait_for(lambda: jax.block_until_ready(_simulate_core(*args)))
+        res = eqx.tree_at(lambda r: (r.ts, r.ys, r.body_acc, r.pitch_acc), res,
+                          (res.ts[:n_save], res.ys[:n_save], res.body_acc[:n_save],
+                           res.pitch_acc[:n_save]))
     res = eqx.tree_at(lambda r: r.speed_kmh, res, jnp.asarray(speed_kmh, dtype=float))
     return raise_if_failed(res, vehicle, speed_kmh, options.max_steps, traced)
