@@ -33,13 +33,13 @@ persistent compilation cache (`jaxhump.core.cache`) stores it and a new process 
 of compiling: diffrax checks `SaveAt(ts=...)` with `equinox.error_if`, which becomes a host
 callback whenever the save times are traced, and the scan's save times hold those checks by
 construction (increasing, the last one the segment's end), so they are left out of this one
-program while it is traced (`_save_time_checks_left_out`). A solver failure is still
-reported: it comes from diffrax's result code (`throw=False`), not from those checks.
+program while it is traced (`jaxhump.numerics.solve.save_time_checks_left_out`). A solver
+failure is still reported: it comes from diffrax's result code (`throw=False`), not from
+those checks.
 """
 
 from __future__ import annotations
 
-import contextlib
 import dataclasses
 import json
 import warnings
@@ -72,7 +72,7 @@ from ..numerics.scan_fixed import (
     start_periods,
 )
 from ..numerics.simulate import check_model, initial_state, solver_options
-from ..numerics.solve import KinkTimes, SolverOptions, solve
+from ..numerics.solve import KinkTimes, SolverOptions, save_time_checks_left_out, solve
 from ..numerics.traces import stored_jit
 from ..road.abstract import AbstractRoad
 from ..road.seed import SeedRoadFields
@@ -107,30 +107,6 @@ def _bucket(n: int) -> int:
     return 0 if n <= 0 else 1 << (n - 1).bit_length()
 
 
-@contextlib.contextmanager
-def _save_time_checks_left_out():
-    """Trace with equinox's run-time checks left out (for the scan's own program only).
-
-    diffrax checks that `SaveAt(ts=...)` is increasing and inside `[t0, t1]` with
-    `equinox.error_if`; with traced save times that is a host callback, and JAX does not
-    write programs with host callbacks to its persistent cache. The scan builds its save
-    times increasing, the last one equal to the segment's end, so the checks cannot fire.
-    Only the tracing of `_scan_chunk` runs inside this block (its body runs at trace time
-    only), so every other program keeps the user's `EQX_ON_ERROR`. The tests check that the
-    lowered scan holds no host callback.
-    """
-    try:
-        import equinox._errors as eqx_errors
-
-        previous = eqx_errors.EQX_ON_ERROR
-    except (ImportError, AttributeError):  # another equinox: checks kept, program not cached
-        yield
-        return
-    eqx_errors.EQX_ON_ERROR = "off"
-    try:
-        yield
-    finally:
-        eqx_errors.EQX_ON_ERROR = previous
 
 
 def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_record,
@@ -205,7 +181,7 @@ def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_rec
 @stored_jit
 def _scan_chunk(vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_record,
                 proto: _Protocol):
-    with _save_time_checks_left_out():
+    with save_time_checks_left_out():
         return jax.vmap(_one_speed, in_axes=(None, None, 0, 0, 0, 0, None, None, None))(
             vehicle, road, speeds_ms, y0s, m_first, n_valid, n_transient, n_record, proto
         )

@@ -16,13 +16,14 @@ from ..core.validation import KMH_TO_MS, SPEED_MAX_KMH, check_real, check_record
 from ..model.interface import AbstractVehicleModel
 from ..road.abstract import AbstractRoad
 from .solve import (
-        TRACED_MAX_HUMPS,
+    TRACED_MAX_HUMPS,
     SimulationResult,
     SolverError,
     SolverOptions,
     default_max_steps,
     describe_failure,
     humps_bound,
+    save_time_checks_left_out,
     solve,
 )
 
@@ -238,8 +239,11 @@ def simulate(
         padded = jnp.concatenate([ts, jnp.full(_save_length(n_save) - n_save, ts[-1])])
         args = (vehicle, road, speed_ms, y0, jnp.asarray(t0, dtype=float), ts[-1], padded,
                 options)
-        # Ctrl-C at the command line is heard while the solve runs.
-        res = wait_for(lambda: jax.block_until_ready(_simulate_core(*args)))
+        # Ctrl-C at the command line is heard while the solve runs. The save times were
+        # checked above, so diffrax's checks of them are left out of the program (they
+        # would keep it out of the persistent compilation cache).
+        with save_time_checks_left_out():
+            res = wait_for(lambda: jax.block_until_ready(_simulate_core(*args)))
         res = eqx.tree_at(lambda r: (r.ts, r.ys, r.body_acc, r.pitch_acc), res,
                           (res.ts[:n_save], res.ys[:n_save], res.body_acc[:n_save],
                            res.pitch_acc[:n_save]))

@@ -15,6 +15,7 @@ settings from the same `SolverOptions`.
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 from typing import Literal
 
@@ -248,6 +249,33 @@ class SolverOptions(eqx.Module):
 #: Humps listed to the step controller when the speed or the layout is traced (no bound
 #: can be computed from abstract values).
 TRACED_MAX_HUMPS = 512
+
+
+@contextlib.contextmanager
+def save_time_checks_left_out():
+    """Trace with equinox's run-time checks left out (for programs whose save times the
+    package built or checked on the host).
+
+    diffrax checks that `SaveAt(ts=...)` is increasing and inside `[t0, t1]` with
+    `equinox.error_if`; with traced save times that is a host callback, and JAX does not
+    write programs with host callbacks to its persistent cache. The scan builds its save
+    times increasing, the last one equal to the segment's end, and `simulate` checks a
+    user's on the host, so the checks cannot fire. Only the tracing of those programs runs
+    inside this block (its body runs at trace time only), so every other program keeps the
+    user's `EQX_ON_ERROR`. The tests check that the lowered programs hold no host callback.
+    """
+    try:
+        import equinox._errors as eqx_errors
+
+        previous = eqx_errors.EQX_ON_ERROR
+    except (ImportError, AttributeError):  # another equinox: checks kept, program not cached
+        yield
+        return
+    eqx_errors.EQX_ON_ERROR = "off"
+    try:
+        yield
+    finally:
+        eqx_errors.EQX_ON_ERROR = previous
 
 
 def humps_bound(road: AbstractRoad, vehicle: AbstractVehicleModel, speed_ms, t0, t1,
