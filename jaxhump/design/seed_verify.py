@@ -18,6 +18,7 @@ import numpy as np
 
 import jaxhump
 from jaxhump import KMH_TO_MS, check_int, check_real, check_speeds
+from jaxhump.numerics.solve import without_save_time_checks
 
 from .seed_problem import DesignProblem, stack_vehicles
 
@@ -102,7 +103,7 @@ def _scan_fn(problem: DesignProblem):
         f = jax.vmap(f, in_axes=(None, None, 0, None, None))
         return f(x, fleet, speeds_ms, phases, options)  # (speed, vehicle, phase)
 
-    _SCANS[problem] = fn = eqx.filter_jit(batch)
+    _SCANS[problem] = fn = without_save_time_checks(eqx.filter_jit(batch))
     return fn
 
 

@@ -20,6 +20,7 @@ import jax.numpy as jnp
 import numpy as np
 
 import jaxhump
+from jaxhump.numerics.solve import without_save_time_checks
 
 from .seed_problem import fleet_power_forms
 from .street import G, StreetProblem
@@ -102,7 +103,8 @@ def _scan_fn(problem: StreetProblem, t_end: float, dt: float):
         out = jnp.stack([peak, vdv, mtvv])
         return out, res.ok & jnp.all(jnp.isfinite(out))
 
-    fn = eqx.filter_jit(jax.vmap(one, in_axes=(None, None, 0, None)))
+    fn = without_save_time_checks(eqx.filter_jit(jax.vmap(one,
+                                                           in_axes=(None, None, 0, None))))
     _SCANS[key] = (fn, ts)
     return fn, ts
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import dataclasses
+import functools
 from typing import Literal
 
 import diffrax
@@ -276,6 +277,19 @@ def save_time_checks_left_out():
         yield
     finally:
         eqx_errors.EQX_ON_ERROR = previous
+
+
+def without_save_time_checks(fn):
+    """`fn` (a jitted function whose solves save at times the caller built increasing and
+    ending at the solve's end) traced inside `save_time_checks_left_out`, so that its
+    program can go to the persistent compilation cache."""
+
+    @functools.wraps(fn)
+    def call(*args, **kwargs):
+        with save_time_checks_left_out():
+            return fn(*args, **kwargs)
+
+    return call
 
 
 def humps_bound(road: AbstractRoad, vehicle: AbstractVehicleModel, speed_ms, t0, t1,
