@@ -235,3 +235,23 @@ def test_staging_folders_of_dead_runs_go_and_others_stay(tmp_path):
     OutputSet(tmp_path, ["x.txt"], kind="k").check().discard()
     left = sorted(p.name.removeprefix(".jaxhump-staging-") for p in tmp_path.iterdir())
     assert left == ["alive", "elsewhere", "unowned"]
+
+
+def test_a_manifest_naming_paths_outside_its_folder_touches_nothing_there(tmp_path):
+    import json
+
+    out, victim = tmp_path / "out", tmp_path / "victim.txt"
+    _write(OutputSet(out, ["x.txt"], kind="k"), **{"x.txt": "1"})
+    victim.write_text("theirs")
+    outside = tmp_path / ".jaxhump-staging-outside"
+    outside.mkdir()
+    (outside / "keep").write_text("theirs")
+    st = victim.stat()
+    data = json.loads((out / MANIFEST).read_text())
+    data["files"]["../victim.txt"] = {"kind": "k", "stamp": [st.st_size, st.st_mtime_ns]}
+    data["pending"] = {"staging": "../.jaxhump-staging-outside", "kind": "k",
+                       "remove": ["../victim.txt"], "add": {}}
+    (out / MANIFEST).write_text(json.dumps(data))
+    _write(OutputSet(out, ["x.txt"], kind="k"), **{"x.txt": "2"})
+    assert victim.read_text() == "theirs" and (outside / "keep").read_text() == "theirs"
+    assert (out / "x.txt").read_text() == "2"

@@ -61,6 +61,12 @@ def interrupted(command: str, done: str, files) -> int:
     return 130
 
 
+def _inside(name: str) -> bool:
+    """Whether a name read from a manifest stays inside its folder."""
+    path = Path(name)
+    return bool(name) and not path.is_absolute() and ".." not in path.parts
+
+
 def _alive(pid: int) -> bool:
     try:
         os.kill(pid, 0)
@@ -151,13 +157,22 @@ class OutputSet:
             self._write_manifest(dict(data["files"]))
 
     def _apply(self, records: dict, pending: dict) -> dict:
-        """Carry out a commit written to the manifest; returns the new records."""
-        staging = self.folder / str(pending["staging"])
+        """Carry out a commit written to the manifest; returns the new records.
+
+        Only names inside the folder are touched, whatever the manifest says.
+        """
+        staging_name = str(pending["staging"])
+        if not (staging_name.startswith(_STAGING_PREFIX) and _inside(staging_name)
+                and "/" not in staging_name):
+            raise KeyError("staging")
+        staging = self.folder / staging_name
         for name in pending["remove"]:
-            if self._owned(name, records.get(name)):
+            if _inside(name) and self._owned(name, records.get(name)):
                 (self.folder / name).unlink()
             records.pop(name, None)
         for dest_name, move in pending["add"].items():
+            if not (_inside(dest_name) and _inside(str(move["src"]))):
+                continue
             src, dest = staging / str(move["src"]), self.folder / dest_name
             if src.is_file():
                 dest.parent.mkdir(parents=True, exist_ok=True)
@@ -165,8 +180,7 @@ class OutputSet:
             if dest.is_file() and _stamp(dest) == move["stamp"]:
                 records[dest_name] = {"kind": pending["kind"], "stamp": move["stamp"]}
         self._write_manifest(records)
-        if staging.name.startswith(_STAGING_PREFIX):
-            shutil.rmtree(staging, ignore_errors=True)
+        shutil.rmtree(staging, ignore_errors=True)
         return records
 
     def _running(self, staging: Path) -> bool | None:
