@@ -7,6 +7,7 @@ import equinox._errors as eqx_errors
 import jax
 import numpy as np
 import pytest
+from _compiles import Compiles
 from _probes import COMPILER_LOG, run_probe
 
 import jaxhump
@@ -29,22 +30,8 @@ def scan(model):
     return jaxhump.scan_speeds(*model, SPEEDS, **KW)
 
 
-class _Compiles:
+class _Compiles(Compiles):
     """Counts the XLA compilations of the scan's program (a compile or a cache load)."""
-
-    def __init__(self):
-        self.names = []
-
-    def __call__(self, event, duration, **kwargs):
-        if event == "/jax/core/compile/backend_compile_duration":
-            self.names.append(str(kwargs.get("fun_name", "")))
-
-    def __enter__(self):
-        jax.monitoring.register_event_duration_secs_listener(self)
-        return self
-
-    def __exit__(self, *exc):
-        jax.monitoring.unregister_event_duration_listener(self)
 
     @property
     def scan_programs(self):

@@ -2,38 +2,16 @@
 it), and one compilation for runs at other speeds and durations, with unchanged answers."""
 
 import equinox._errors as eqx_errors
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
+from _compiles import Compiles
 
 import jaxhump
 import jaxhump.numerics.simulate as simulate_module
 from jaxhump.numerics.solve import humps_bound, save_time_checks_left_out
 
 VEH, ROAD = jaxhump.Vehicle(), jaxhump.Street.seed()
-
-
-class _SolveCompiles:
-    """Counts the XLA compilations (or cache loads) of the solve's program."""
-
-    def __init__(self):
-        self.names = []
-
-    def __call__(self, event, duration, **kwargs):
-        if event == "/jax/core/compile/backend_compile_duration":
-            self.names.append(str(kwargs.get("fun_name", "")))
-
-    def __enter__(self):
-        jax.monitoring.register_event_duration_secs_listener(self)
-        return self
-
-    def __exit__(self, *exc):
-        jax.monitoring.unregister_event_duration_listener(self)
-
-    @property
-    def solves(self):
-        return [n for n in self.names if n == "solve"]
 
 
 def test_the_program_holds_no_host_callback():
@@ -49,9 +27,9 @@ def test_the_program_holds_no_host_callback():
 
 def test_runs_at_other_speeds_and_durations_share_one_compilation():
     first = jaxhump.simulate(VEH, ROAD, 31.0, 1.9)
-    with _SolveCompiles() as compiles:
+    with Compiles() as compiles:
         others = [jaxhump.simulate(VEH, ROAD, v, t) for v, t in ((37.0, 1.9), (44.0, 1.95))]
-    assert compiles.solves == []
+    assert [n for n in compiles.names if n == "solve"] == []
     # The padded save times are cut off: the samples asked for, ending at t_end.
     assert [r.ts.shape[0] for r in (first, *others)] == [1901, 1901, 1951]
     assert float(others[1].ts[-1]) == pytest.approx(1.95, abs=1e-12)
