@@ -72,7 +72,13 @@ from ..numerics.scan_fixed import (
     start_periods,
 )
 from ..numerics.simulate import check_model, initial_state, solver_options
-from ..numerics.solve import KinkTimes, SolverOptions, save_time_checks_left_out, solve
+from ..numerics.solve import (
+    KinkTimes,
+    SolverOptions,
+    next_power_of_two,
+    save_time_checks_left_out,
+    solve,
+)
 from ..numerics.traces import stored_jit
 from ..road.abstract import AbstractRoad
 from ..road.seed import SeedRoadFields
@@ -103,10 +109,7 @@ def _bucket(n: int) -> int:
     Compiling a `lax.scan` costs the same whatever its length, and the padded periods are
     skipped at run time, so coarse buckets cost nothing but a few rows of padded output.
     """
-    n = int(n)
-    return 0 if n <= 0 else 1 << (n - 1).bit_length()
-
-
+    return next_power_of_two(n)
 
 
 def _one_speed(vehicle, road, speed_ms, y0, m_first, n_valid, n_transient, n_record,

@@ -18,8 +18,7 @@ import contextlib
 import threading
 from collections.abc import Callable
 
-__all__ = ["abandoned", "deferred", "deferring", "request", "requested", "set_responsive",
-           "wait_for"]
+__all__ = ["abandoned", "deferred", "deferring", "request", "set_responsive", "wait_for"]
 
 _responsive = False
 _requested = threading.Event()
@@ -45,11 +44,6 @@ def request() -> None:
     stops the run at its next computation.
     """
     _requested.set()
-
-
-def requested() -> bool:
-    """Whether a Ctrl-C was recorded (`request`) since `set_responsive` was last called."""
-    return _requested.is_set()
 
 
 @contextlib.contextmanager

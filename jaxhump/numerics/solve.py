@@ -252,6 +252,13 @@ class SolverOptions(eqx.Module):
 TRACED_MAX_HUMPS = 512
 
 
+def next_power_of_two(n: int) -> int:
+    """0, else the next power of two at or above `n`: the static size a count is padded to,
+    so that programs for nearby counts are one compiled program."""
+    n = int(n)
+    return 0 if n <= 0 else 1 << (n - 1).bit_length()
+
+
 @contextlib.contextmanager
 def save_time_checks_left_out():
     """Trace with equinox's run-time checks left out (for programs whose save times the
@@ -302,10 +309,10 @@ def humps_bound(road: AbstractRoad, vehicle: AbstractVehicleModel, speed_ms, t0,
     listed past the span's end change nothing).
     """
     try:
-        bound = int(road.humps_bound(speed_ms, vehicle.wheelbase, t0, t1))
+        bound = road.humps_bound(speed_ms, vehicle.wheelbase, t0, t1)
     except (jax.errors.ConcretizationTypeError, jax.errors.TracerArrayConversionError):
         return traced
-    return 0 if bound <= 0 else 1 << (bound - 1).bit_length()
+    return next_power_of_two(bound)
 
 
 class KinkTimes(eqx.Module):
